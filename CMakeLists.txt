@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.22)
+project(DarkSLAM VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default; users may pick any other build type.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(DARKSLAM_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(DARKSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(DARKSLAM_WERROR "Treat warnings as errors" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+include(cmake/darkslam.cmake)
+darkslam_find_dependencies()
+
+# Modules, bottom-up (arrows point down only; see ../shared/DESIGN.md).
+# A folder that does not exist yet is simply skipped, so later work only adds folders.
+set(DARKSLAM_MODULES common io geometry enhance feature eval sim optimize map slam)
+foreach(module IN LISTS DARKSLAM_MODULES)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/CMakeLists.txt")
+    add_subdirectory(src/${module})
+  endif()
+endforeach()
+
+add_subdirectory(apps/darkslam)
+
+if(DARKSLAM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(DARKSLAM_BUILD_BENCHMARKS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+  add_subdirectory(bench)
+endif()

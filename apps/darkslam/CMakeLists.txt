@@ -1,0 +1,14 @@
+# The darkslam executable. Each subcommand lives in its own cmd_*.cpp and registers itself
+# (see command.h), so adding a subcommand is adding a file.
+file(GLOB DARKSLAM_COMMAND_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp")
+add_executable(darkslam main.cpp command.cpp ${DARKSLAM_COMMAND_SOURCES})
+target_include_directories(darkslam PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+set(DARKSLAM_APP_LIBS darkslam::common darkslam::io darkslam::geometry CLI11::CLI11 spdlog::spdlog opencv_core)
+foreach(module enhance feature eval sim optimize map slam)
+  if(TARGET darkslam_${module})
+    list(APPEND DARKSLAM_APP_LIBS darkslam::${module})
+  endif()
+endforeach()
+target_link_libraries(darkslam PRIVATE ${DARKSLAM_APP_LIBS})
+darkslam_target_flags(darkslam)
+set_target_properties(darkslam PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")

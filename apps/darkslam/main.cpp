@@ -1,0 +1,61 @@
+// darkslam: one executable, one subcommand per task. Exit codes: 0 success, 1 runtime error
+// (bad input file, failed run), 2 usage error (unknown option, missing argument).
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <iostream>
+#include <map>
+
+#include <opencv2/core.hpp>
+
+
+#include "command.h"
+#include "common/error.h"
+
+int main(int argc, char** argv) {
+  using namespace darkslam;
+  CLI::App app{"DarkSLAM: monocular visual SLAM that keeps working in low light"};
+  app.name("darkslam");
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "darkslam 0.1.0");
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "Debug logging");
+  app.fallthrough();
+
+  std::map<CLI::App*, app::RunFn> runners;
+  for (const auto& spec : app::registered_commands()) {
+    CLI::App* sub = app.add_subcommand(spec.name, spec.help);
+    runners[sub] = spec.setup(*sub);
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);  // prints the message and the usage of the failing (sub)command
+    return 2;
+  }
+
+  spdlog::set_pattern("[%H:%M:%S.%e] %^%l%$ %v");
+  spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+  try {
+    for (auto& [sub, run] : runners) {
+      if (sub->parsed()) return run();
+    }
+  } catch (const Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  } catch (const cv::Exception& e) {
+    std::fprintf(stderr, "error (OpenCV): %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 2;
+}

@@ -1,0 +1,60 @@
+# Shared build helpers: one set of flags for every target.
+
+macro(darkslam_find_dependencies)
+  find_package(Threads REQUIRED)
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d features2d dnn ximgproc photo)
+  find_package(Ceres 2.1 REQUIRED)
+  find_package(yaml-cpp REQUIRED)
+  find_package(CLI11 REQUIRED)
+  find_package(fmt REQUIRED)
+  find_package(spdlog REQUIRED)
+  find_package(nlohmann_json 3.11 REQUIRED)
+  find_package(TBB REQUIRED)
+  if(DARKSLAM_BUILD_TESTS)
+    find_package(GTest REQUIRED)
+  endif()
+  if(DARKSLAM_BUILD_BENCHMARKS)
+    find_package(benchmark REQUIRED)
+  endif()
+endmacro()
+
+# Flags applied to every target we own.
+function(darkslam_target_flags target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                           -Wno-deprecated-enum-enum-conversion)
+  if(DARKSLAM_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# darkslam_module(NAME SOURCES ... DEPS ...): library darkslam_NAME with include root src/.
+function(darkslam_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  set(target darkslam_${name})
+  if(ARG_SOURCES)
+    add_library(${target} STATIC ${ARG_SOURCES})
+    target_include_directories(${target} PUBLIC "${PROJECT_SOURCE_DIR}/src")
+    target_link_libraries(${target} PUBLIC ${ARG_DEPS})
+    darkslam_target_flags(${target})
+  else()
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE "${PROJECT_SOURCE_DIR}/src")
+    target_link_libraries(${target} INTERFACE ${ARG_DEPS})
+  endif()
+  add_library(darkslam::${name} ALIAS ${target})
+endfunction()
+
+# darkslam_test(NAME SOURCES ... DEPS ...): one GoogleTest executable, each TEST a ctest entry.
+function(darkslam_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} darkslam_test_support GTest::gtest_main GTest::gmock)
+  darkslam_target_flags(${name})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT ${ARG_TIMEOUT}
+                       WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}")
+endfunction()

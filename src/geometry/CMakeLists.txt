@@ -1,0 +1,3 @@
+darkslam_module(geometry
+  SOURCES camera.cpp
+  DEPS darkslam::common darkslam::io)

@@ -1,0 +1,28 @@
+// Per-frame tracking state log ("states.txt"), the companion of a per-frame trajectory: it tells
+// scoring tools "no pose" (NOT_INITIALIZED, LOST) apart from "not processed" (no line).
+// Format: "# timestamp state map_id", one line per processed frame.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace darkslam::io {
+
+enum class TrackingState { NotInitialized, Ok, Lost };
+
+std::string to_string(TrackingState state);  // NOT_INITIALIZED, OK, LOST
+// Error for anything else.
+TrackingState parse_tracking_state(const std::string& text);
+
+struct FrameStateRecord {
+  int64_t t_ns = 0;
+  TrackingState state = TrackingState::NotInitialized;
+  int map_id = -1;  // -1: no map yet
+};
+
+std::vector<FrameStateRecord> read_state_log(const std::filesystem::path& file);
+void write_state_log(const std::filesystem::path& file, const std::vector<FrameStateRecord>& records);
+
+}  // namespace darkslam::io

@@ -1,0 +1,3 @@
+darkslam_test(test_io
+  SOURCES test_text.cpp test_trajectory.cpp test_settings.cpp test_datasets.cpp test_atomic.cpp
+  DEPS darkslam::io opencv_imgcodecs opencv_videoio)
