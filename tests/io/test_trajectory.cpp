@@ -52,7 +52,7 @@ TEST_P(TrajectoryRoundTrip, WriteThenRead) {
 
 INSTANTIATE_TEST_SUITE_P(Formats, TrajectoryRoundTrip,
                          ::testing::Values(TrajectoryFormat::Tum, TrajectoryFormat::Kitti, TrajectoryFormat::Euroc),
-                         [](const auto& info) { return to_string(info.param); });
+                         [](const auto& param_info) { return to_string(param_info.param); });
 
 TEST(Trajectory, KittiWithoutTimesUsesIndexSeconds) {
   test::TempDir dir;
