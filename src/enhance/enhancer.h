@@ -1,0 +1,51 @@
+// The low-light enhancement stage: between the image source and ORB extraction (paper, Fig. 2).
+//
+// A method is chosen by a spec string "NAME[:ARGS][+denoise=D...]", e.g. "none", "gamma:2",
+// "hist", "clahe:clip=2,tiles=8", "sci:medium", "zerodce", "zerodcepp:scale=8",
+// "onnx:PATH,preset=enlightengan", "sci:medium+denoise=bilateral".
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+namespace darkslam::enhance {
+
+struct EnhanceOutput {
+  cv::Mat gray;   // CV_8UC1: what feature extraction uses
+  cv::Mat color;  // CV_8UC3 BGR where the method makes a colour result; empty otherwise
+};
+
+class Enhancer {
+ public:
+  virtual ~Enhancer() = default;
+  // Canonical spec with every parameter spelled out, e.g. "gamma:g=2".
+  virtual std::string spec() const = 0;
+  // `in` is 8-bit gray (CV_8UC1) or BGR (CV_8UC3). Internal buffers are reused between calls;
+  // `out` may alias them, so its contents are valid until the next call.
+  virtual void apply(const cv::Mat& in, EnhanceOutput& out) = 0;
+  // Forgets state carried between frames (temporal filters); a no-op for stateless methods.
+  virtual void reset() {}
+};
+
+struct EnhancerOptions {
+  // Folder of the learned models' weights (*.f32.bin + *.json); empty: $DARKSLAM_MODELS, then
+  // ../shared/models relative to the working directory.
+  std::filesystem::path models_dir;
+};
+
+// Throws darkslam::Error for an unknown method, a bad parameter or missing weights.
+std::unique_ptr<Enhancer> make_enhancer(const std::string& spec, const EnhancerOptions& options = {});
+
+struct MethodInfo {
+  std::string name;        // "gamma"
+  std::string parameters;  // "g=2 (gamma; out = 255 (in/255)^(1/g))"
+  std::string summary;
+};
+// Every method with its parameters and defaults (for `darkslam enhance --list`).
+std::vector<MethodInfo> list_methods();
+
+}  // namespace darkslam::enhance
