@@ -1,0 +1,301 @@
+#include "feature/orb_extractor.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "feature/orb_descriptor.h"
+#include "feature/quadtree.h"
+
+namespace darkslam::feature {
+
+namespace {
+constexpr int kFastRadius = 3;  // cv::FAST ignores this many pixels at the border of its input
+
+// Standard deviation of the intensities in `rect` (population).
+double intensity_std(const cv::Mat& image, const cv::Rect& rect) {
+  uint64_t sum = 0, sum_sq = 0;
+  for (int y = rect.y; y < rect.y + rect.height; ++y) {
+    const uchar* p = image.ptr<uchar>(y) + rect.x;
+    uint32_t row_sum = 0, row_sq = 0;
+    for (int x = 0; x < rect.width; ++x) {
+      row_sum += p[x];
+      row_sq += static_cast<uint32_t>(p[x]) * p[x];
+    }
+    sum += row_sum;
+    sum_sq += row_sq;
+  }
+  const double n = static_cast<double>(rect.area());
+  const double mean = static_cast<double>(sum) / n;
+  return std::sqrt(std::max(0.0, static_cast<double>(sum_sq) / n - mean * mean));
+}
+}  // namespace
+
+std::string to_string(DescriptorBackend backend) {
+  return backend == DescriptorBackend::OpenCV ? "opencv" : "builtin";
+}
+
+OrbExtractorOptions OrbExtractorOptions::from(const io::OrbParams& params) {
+  OrbExtractorOptions o;
+  o.n_features = params.n_features;
+  o.scale_factor = params.scale_factor;
+  o.n_levels = params.n_levels;
+  o.ini_th_fast = params.ini_th_fast;
+  o.min_th_fast = params.min_th_fast;
+  return o;
+}
+
+OrbExtractorOptions OrbExtractorOptions::from(const io::Settings& settings) {
+  OrbExtractorOptions o = from(settings.orb());
+  o.adaptive_threshold = settings.integer_or("ORBextractor.adaptiveThreshold", o.adaptive_threshold ? 1 : 0) != 0;
+  o.adaptive_ratio = settings.number_or("ORBextractor.adaptiveRatio", o.adaptive_ratio);
+  o.adaptive_min_th = settings.integer_or("ORBextractor.adaptiveMinThFAST", o.adaptive_min_th);
+  o.validate();
+  return o;
+}
+
+void OrbExtractorOptions::validate() const {
+  if (n_features <= 0) fail("ORB extractor: n_features {} (expected a positive count)", n_features);
+  if (!(scale_factor > 1.0)) fail("ORB extractor: scale_factor {} (expected a value above 1)", scale_factor);
+  if (n_levels < 1 || n_levels > 32) fail("ORB extractor: n_levels {} (expected 1 to 32)", n_levels);
+  if (ini_th_fast < 1 || ini_th_fast > 255) fail("ORB extractor: ini_th_fast {} (expected 1 to 255)", ini_th_fast);
+  if (min_th_fast < 1 || min_th_fast > ini_th_fast) {
+    fail("ORB extractor: min_th_fast {} (expected 1 to ini_th_fast = {})", min_th_fast, ini_th_fast);
+  }
+  if (cell_size < 8) fail("ORB extractor: cell_size {} (expected at least 8 pixels)", cell_size);
+  if (!(adaptive_ratio > 0)) fail("ORB extractor: adaptive_ratio {} (expected a positive factor)", adaptive_ratio);
+  if (adaptive_min_th < 1 || adaptive_min_th > min_th_fast) {
+    fail("ORB extractor: adaptive_min_th {} (expected 1 to min_th_fast = {})", adaptive_min_th, min_th_fast);
+  }
+}
+
+std::string OrbExtractorOptions::describe() const {
+  std::string adaptive = adaptive_threshold
+                             ? fmt::format("adaptive (ratio {}, floor {})", adaptive_ratio, adaptive_min_th)
+                             : std::string("fixed");
+  return fmt::format("ORB extractor: {} features, {} levels, scale {}, FAST {} / {} on {} px cells, {} thresholds, "
+                     "levels by {}, {} descriptors",
+                     n_features, n_levels, scale_factor, ini_th_fast, min_th_fast, cell_size, adaptive,
+                     per_level_by_area ? "area" : "scale", to_string(descriptor));
+}
+
+// Everything one pyramid level needs, allocated once per image size.
+struct OrbExtractor::Level {
+  cv::Mat image;     // level image (level 0: header on the caller's image)
+  cv::Mat smoothed;  // Gaussian-smoothed image for the descriptors
+  cv::Rect area;     // where keypoints may lie: kOrbEdgeThreshold from every border
+  int cols = 0, rows = 0;
+  float cell_w = 0, cell_h = 0;
+  std::vector<int> cell_ini, cell_min;   // FAST thresholds per cell (row-major)
+  std::vector<float> cell_best;          // strongest FAST score per cell
+  std::vector<cv::KeyPoint> fast;        // raw FAST output at the lowest threshold
+  std::vector<int> fast_cell;            // cell of each raw corner
+  std::vector<cv::KeyPoint> candidates;  // all corners of the level
+  std::vector<cv::KeyPoint> keypoints;   // selected, level coordinates
+  std::vector<int> selected;
+  QuadtreeDistributor quadtree;
+  cv::Mat descriptors;
+  cv::Ptr<cv::ORB> opencv_orb;
+
+  cv::Rect cell_rect(int c, int r) const {
+    const int x0 = area.x + static_cast<int>(std::lround(c * cell_w));
+    const int x1 = area.x + static_cast<int>(std::lround((c + 1) * cell_w));
+    const int y0 = area.y + static_cast<int>(std::lround(r * cell_h));
+    const int y1 = area.y + static_cast<int>(std::lround((r + 1) * cell_h));
+    return {x0, y0, x1 - x0, y1 - y0};
+  }
+};
+
+OrbExtractor::OrbExtractor(const OrbExtractorOptions& options)
+    : options_(options), levels_((options.validate(), options.n_levels), options.scale_factor) {
+  // Share of n_features per level: geometric with ratio 1/s^2 (area) or 1/s (ORB-SLAM2).
+  const int L = options_.n_levels;
+  const double ratio = options_.per_level_by_area ? 1.0 / (options_.scale_factor * options_.scale_factor)
+                                                  : 1.0 / options_.scale_factor;
+  const double first = options_.n_features * (1.0 - ratio) / (1.0 - std::pow(ratio, L));
+  targets_.assign(L, 0);
+  int assigned = 0;
+  for (int l = 0; l < L - 1; ++l) {
+    targets_[l] = static_cast<int>(std::lround(first * std::pow(ratio, l)));
+    assigned += targets_[l];
+  }
+  targets_[L - 1] = std::max(0, options_.n_features - assigned);
+  work_.resize(L);
+  stats_.resize(L);
+}
+
+OrbExtractor::~OrbExtractor() = default;
+
+std::vector<int> OrbExtractor::last_level_counts() const {
+  std::vector<int> counts;
+  counts.reserve(stats_.size());
+  for (const auto& s : stats_) counts.push_back(s.kept);
+  return counts;
+}
+
+const cv::Mat& OrbExtractor::level_image(int level) const {
+  if (level < 0 || level >= n_levels()) fail("ORB extractor: no pyramid level {} (have {})", level, n_levels());
+  return work_[level].image;
+}
+
+void OrbExtractor::prepare(const cv::Size& size) {
+  if (size == prepared_size_) return;
+  for (int l = 0; l < n_levels(); ++l) {
+    Level& lv = work_[l];
+    const cv::Size sz(static_cast<int>(std::lround(size.width * levels_.inv_scale[l])),
+                      static_cast<int>(std::lround(size.height * levels_.inv_scale[l])));
+    if (l > 0) lv.image.create(sz, CV_8UC1);
+    lv.smoothed.create(sz, CV_8UC1);
+    const int w = std::max(0, sz.width - 2 * kOrbEdgeThreshold);
+    const int h = std::max(0, sz.height - 2 * kOrbEdgeThreshold);
+    lv.area = cv::Rect(kOrbEdgeThreshold, kOrbEdgeThreshold, w, h);
+    lv.cols = std::max(1, static_cast<int>(std::lround(static_cast<double>(w) / options_.cell_size)));
+    lv.rows = std::max(1, static_cast<int>(std::lround(static_cast<double>(h) / options_.cell_size)));
+    lv.cell_w = static_cast<float>(w) / static_cast<float>(lv.cols);
+    lv.cell_h = static_cast<float>(h) / static_cast<float>(lv.rows);
+    if (options_.descriptor == DescriptorBackend::OpenCV && !lv.opencv_orb) {
+      // One level, our keypoints: only the smoothing and rBRIEF of OpenCV are used.
+      lv.opencv_orb = cv::ORB::create(targets_[l] + 1, 1.2f, 1, kOrbEdgeThreshold, 0, 2, cv::ORB::FAST_SCORE,
+                                      kOrbPatchSize, options_.ini_th_fast);
+    }
+  }
+  prepared_size_ = size;
+}
+
+void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) {
+  if (gray.empty() || gray.type() != CV_8UC1) {
+    fail("ORB extractor: expected an 8-bit single-channel image, got type {} of {}x{}", gray.type(), gray.cols,
+         gray.rows);
+  }
+  prepare(gray.size());
+  work_[0].image = gray;
+  for (int l = 1; l < n_levels(); ++l) {
+    cv::resize(work_[l - 1].image, work_[l].image, work_[l].image.size(), 0, 0, cv::INTER_LINEAR);
+  }
+
+  if (options_.parallel && n_levels() > 1) {
+    cv::parallel_for_(cv::Range(0, n_levels()), [this](const cv::Range& range) {
+      for (int l = range.start; l < range.end; ++l) process_level(l);
+    }, n_levels());
+  } else {
+    for (int l = 0; l < n_levels(); ++l) process_level(l);
+  }
+
+  int total = 0;
+  for (const Level& lv : work_) total += static_cast<int>(lv.keypoints.size());
+  keypoints.clear();
+  keypoints.reserve(total);
+  descriptors.create(total, kOrbDescriptorBytes, CV_8U);
+  int row = 0;
+  for (int l = 0; l < n_levels(); ++l) {
+    const Level& lv = work_[l];
+    const float s = levels_.scale[l];
+    for (const cv::KeyPoint& kp : lv.keypoints) {
+      keypoints.emplace_back(kp.pt * s, kOrbPatchSize * s, kp.angle, kp.response, l);
+    }
+    if (!lv.keypoints.empty()) {
+      lv.descriptors.copyTo(descriptors.rowRange(row, row + static_cast<int>(lv.keypoints.size())));
+    }
+    row += static_cast<int>(lv.keypoints.size());
+  }
+}
+
+void OrbExtractor::process_level(int level) {
+  Level& lv = work_[level];
+  OrbLevelStats& st = stats_[level];
+  st = OrbLevelStats{};
+  st.size = lv.image.size();
+  st.target = targets_[level];
+  st.cells = lv.cols * lv.rows;
+  lv.candidates.clear();
+  lv.keypoints.clear();
+  if (lv.area.width <= 0 || lv.area.height <= 0 || st.target == 0) {
+    lv.descriptors.create(0, kOrbDescriptorBytes, CV_8U);
+    return;
+  }
+
+  // Thresholds per cell: ORB-SLAM2's pair, or lowered with the cell's contrast.
+  const int ini = options_.ini_th_fast, min = options_.min_th_fast;
+  const size_t n_cells = static_cast<size_t>(lv.cols) * lv.rows;
+  lv.cell_ini.assign(n_cells, ini);
+  lv.cell_min.assign(n_cells, min);
+  if (options_.adaptive_threshold) {
+    for (int r = 0; r < lv.rows; ++r) {
+      for (int c = 0; c < lv.cols; ++c) {
+        const size_t k = static_cast<size_t>(r) * lv.cols + c;
+        const double s = intensity_std(lv.image, lv.cell_rect(c, r));
+        lv.cell_ini[k] = std::clamp(static_cast<int>(std::lround(options_.adaptive_ratio * s)), options_.adaptive_min_th, ini);
+        lv.cell_min[k] = std::clamp(static_cast<int>(std::lround(static_cast<double>(lv.cell_ini[k]) * min / ini)),
+                                    options_.adaptive_min_th, lv.cell_ini[k]);
+      }
+    }
+  }
+  const int lowest = *std::min_element(lv.cell_min.begin(), lv.cell_min.end());
+
+  // One FAST pass over the level at the lowest threshold. The FAST score of a corner does not
+  // depend on the threshold it was detected with, so "FAST at t" is exactly "score >= t" of this
+  // pass; a cell then keeps its corners above its first threshold, or, if it has none, those
+  // above its fallback threshold (ORB-SLAM2's per-cell retry, without ~1000 small FAST calls, and
+  // with non-maximum suppression that sees across cell borders).
+  const cv::Rect padded(lv.area.x - kFastRadius, lv.area.y - kFastRadius, lv.area.width + 2 * kFastRadius,
+                        lv.area.height + 2 * kFastRadius);
+  lv.fast.clear();
+  cv::FAST(lv.image(padded), lv.fast, lowest, true, cv::FastFeatureDetector::TYPE_9_16);
+  lv.fast_cell.resize(lv.fast.size());
+  lv.cell_best.assign(n_cells, 0.0f);
+  for (size_t i = 0; i < lv.fast.size(); ++i) {
+    cv::KeyPoint& kp = lv.fast[i];
+    kp.pt.x += static_cast<float>(padded.x);
+    kp.pt.y += static_cast<float>(padded.y);
+    const int c = std::clamp(static_cast<int>((kp.pt.x - lv.area.x) / lv.cell_w), 0, lv.cols - 1);
+    const int r = std::clamp(static_cast<int>((kp.pt.y - lv.area.y) / lv.cell_h), 0, lv.rows - 1);
+    const int k = r * lv.cols + c;
+    lv.fast_cell[i] = k;
+    lv.cell_best[k] = std::max(lv.cell_best[k], kp.response);
+  }
+  for (size_t i = 0; i < lv.fast.size(); ++i) {
+    const int k = lv.fast_cell[i];
+    const float th = lv.cell_best[k] >= static_cast<float>(lv.cell_ini[k]) ? static_cast<float>(lv.cell_ini[k])
+                                                                            : static_cast<float>(lv.cell_min[k]);
+    if (lv.fast[i].response >= th) lv.candidates.push_back(lv.fast[i]);
+  }
+  double ini_sum = 0;
+  for (size_t k = 0; k < n_cells; ++k) {
+    ini_sum += lv.cell_ini[k];
+    if (lv.cell_best[k] < static_cast<float>(lv.cell_ini[k])) ++st.cells_fallback;
+    if (lv.cell_best[k] < static_cast<float>(lv.cell_min[k])) ++st.cells_empty;
+  }
+  st.mean_ini_threshold = ini_sum / std::max(1, st.cells);
+  st.candidates = static_cast<int>(lv.candidates.size());
+
+  // Spread over the level, strongest per quadtree node.
+  lv.quadtree.distribute(lv.candidates, cv::Rect2f(lv.area), st.target, lv.selected);
+  lv.keypoints.reserve(lv.selected.size());
+  for (int i : lv.selected) {
+    cv::KeyPoint kp = lv.candidates[i];
+    kp.octave = level;
+    kp.angle = intensity_centroid_angle(lv.image, cv::Point(cvRound(kp.pt.x), cvRound(kp.pt.y)));
+    lv.keypoints.push_back(kp);
+  }
+  st.kept = static_cast<int>(lv.keypoints.size());
+
+  if (options_.descriptor == DescriptorBackend::OpenCV) {
+    std::vector<cv::KeyPoint> kps = lv.keypoints;
+    for (cv::KeyPoint& kp : kps) kp.octave = 0;
+    lv.opencv_orb->compute(lv.image, kps, lv.descriptors);
+    if (kps.size() != lv.keypoints.size()) {
+      fail("ORB extractor: OpenCV dropped {} of {} keypoints at level {}", lv.keypoints.size() - kps.size(),
+           lv.keypoints.size(), level);
+    }
+  } else {
+    cv::GaussianBlur(lv.image, lv.smoothed, cv::Size(7, 7), 2, 2, cv::BORDER_REFLECT_101);
+    lv.descriptors.create(static_cast<int>(lv.keypoints.size()), kOrbDescriptorBytes, CV_8U);
+    steered_brief(lv.smoothed, lv.keypoints, lv.descriptors);
+  }
+}
+
+}  // namespace darkslam::feature

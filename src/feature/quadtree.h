@@ -1,0 +1,36 @@
+// Quadtree distribution of corners (ORB-SLAM2's "DistributeOctTree", written anew).
+//
+// The area is cut into round(width / height) square-ish root nodes; then, breadth-first, every
+// node holding more than one corner is split into four, dropping empty children, until the
+// node count reaches the target. In the round that would overshoot, the most populated nodes
+// are split first. Each final node keeps its strongest corner, so the result is spread over the
+// image instead of clustering on the most textured region.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core/types.hpp>
+
+namespace darkslam::feature {
+
+// Reusable workspace (allocations survive between calls).
+class QuadtreeDistributor {
+ public:
+  // Indices into `corners` of at most `target` selected corners (strongest per node, then by
+  // response if more nodes than target remain). Corners outside `area` are clamped into it.
+  void distribute(const std::vector<cv::KeyPoint>& corners, const cv::Rect2f& area, int target,
+                  std::vector<int>& selected);
+
+ private:
+  struct Node {
+    float x0, y0, x1, y1;
+    int begin, end;  // range in order_
+    int count() const { return end - begin; }
+  };
+  void split(const Node& node, const std::vector<cv::KeyPoint>& corners, std::vector<Node>& out);
+
+  std::vector<int> order_;
+  std::vector<Node> nodes_, next_;
+};
+
+}  // namespace darkslam::feature

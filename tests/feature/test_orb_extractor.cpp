@@ -1,0 +1,379 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "feature/orb_descriptor.h"
+#include "feature/orb_extractor.h"
+#include "feature_test_data.h"
+#include "support/test_support.h"
+
+using namespace darkslam;
+using namespace darkslam::feature;
+
+namespace {
+
+int hamming(const cv::Mat& a, int ia, const cv::Mat& b, int ib) {
+  return static_cast<int>(cv::norm(a.row(ia), b.row(ib), cv::NORM_HAMMING));
+}
+
+struct Extracted {
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+};
+
+Extracted extract(const cv::Mat& image, const OrbExtractorOptions& options = {}) {
+  OrbExtractor extractor(options);
+  Extracted e;
+  extractor.extract(image, e.keypoints, e.descriptors);
+  return e;
+}
+
+// Fraction of the keypoints of `a` whose position maps (by `map`) well inside image `b_size` and
+// that have a keypoint of `b` within `radius_px` * scale of the mapped position whose descriptor
+// differs by at most `max_bits`.
+template <typename Map>
+double matchable_fraction(const Extracted& a, const Extracted& b, cv::Size b_size, Map map, int max_bits,
+                          double radius_px) {
+  int eligible = 0, matched = 0;
+  const double border = 25;
+  for (size_t i = 0; i < a.keypoints.size(); ++i) {
+    const cv::Point2f p = map(a.keypoints[i].pt);
+    if (p.x < border || p.y < border || p.x > b_size.width - border || p.y > b_size.height - border) continue;
+    ++eligible;
+    const double r = radius_px * std::pow(1.2, a.keypoints[i].octave);
+    for (size_t j = 0; j < b.keypoints.size(); ++j) {
+      const cv::Point2f d = b.keypoints[j].pt - p;
+      if (d.x * d.x + d.y * d.y > r * r) continue;
+      if (hamming(a.descriptors, static_cast<int>(i), b.descriptors, static_cast<int>(j)) <= max_bits) {
+        ++matched;
+        break;
+      }
+    }
+  }
+  return eligible > 0 ? static_cast<double>(matched) / eligible : 0.0;
+}
+
+}  // namespace
+
+TEST(OrbExtractor, ReturnsTheRequestedCountWithConsistentFields) {
+  DARKSLAM_REQUIRE_SHARED();
+  const cv::Mat image = test::tum_rpy_frame(200);
+  ASSERT_FALSE(image.empty());
+  OrbExtractor extractor;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  extractor.extract(image, keypoints, descriptors);
+  EXPECT_EQ(keypoints.size(), 1000u);
+  ASSERT_EQ(descriptors.rows, static_cast<int>(keypoints.size()));
+  EXPECT_EQ(descriptors.cols, 32);
+  EXPECT_EQ(descriptors.type(), CV_8U);
+  int previous_octave = 0;
+  for (const cv::KeyPoint& kp : keypoints) {
+    ASSERT_GE(kp.octave, previous_octave) << "keypoints are grouped by level";
+    previous_octave = kp.octave;
+    ASSERT_LT(kp.octave, extractor.n_levels());
+    const float s = extractor.scale_factors()[kp.octave];
+    // At least 19 px from the border of the keypoint's own level.
+    EXPECT_GE(kp.pt.x, kOrbEdgeThreshold * s - 1e-3f);
+    EXPECT_GE(kp.pt.y, kOrbEdgeThreshold * s - 1e-3f);
+    EXPECT_LE(kp.pt.x, image.cols - kOrbEdgeThreshold * s + 1e-3f);
+    EXPECT_LE(kp.pt.y, image.rows - kOrbEdgeThreshold * s + 1e-3f);
+    EXPECT_GE(kp.angle, 0.0f);
+    EXPECT_LT(kp.angle, 360.0f);
+    EXPECT_GE(kp.response, 7.0f);
+    EXPECT_FLOAT_EQ(kp.size, 31.0f * s);
+  }
+  const auto counts = extractor.last_level_counts();
+  EXPECT_EQ(std::accumulate(counts.begin(), counts.end(), 0), 1000);
+  for (int l = 0; l < extractor.n_levels(); ++l) {
+    EXPECT_EQ(extractor.last_level_stats()[l].kept, counts[l]);
+    EXPECT_EQ(std::count_if(keypoints.begin(), keypoints.end(), [&](const cv::KeyPoint& k) { return k.octave == l; }),
+              counts[l]);
+  }
+}
+
+TEST(OrbExtractor, ScaleConstantsFollowOrbSlam2) {
+  OrbExtractorOptions o;
+  o.scale_factor = 1.2;
+  o.n_levels = 8;
+  OrbExtractor extractor(o);
+  ASSERT_EQ(extractor.n_levels(), 8);
+  for (int l = 0; l < 8; ++l) {
+    const double s = std::pow(1.2, l);
+    EXPECT_NEAR(extractor.scale_factors()[l], s, 1e-5);
+    EXPECT_NEAR(extractor.inv_scale_factors()[l], 1.0 / s, 1e-6);
+    EXPECT_NEAR(extractor.level_sigma2()[l], s * s, 1e-4);
+    EXPECT_NEAR(extractor.inv_level_sigma2()[l], 1.0 / (s * s), 1e-6);
+  }
+  // Shares proportional to level area: each level gets 1/1.44 of the previous one.
+  const auto& t = extractor.level_targets();
+  EXPECT_EQ(std::accumulate(t.begin(), t.end(), 0), 1000);
+  for (int l = 1; l < 7; ++l) EXPECT_NEAR(static_cast<double>(t[l]) / t[l - 1], 1 / 1.44, 0.02) << "level " << l;
+  o.per_level_by_area = false;
+  const OrbExtractor by_scale(o);
+  const auto& t_scale = by_scale.level_targets();
+  for (int l = 1; l < 7; ++l) EXPECT_NEAR(static_cast<double>(t_scale[l]) / t_scale[l - 1], 1 / 1.2, 0.02);
+}
+
+TEST(OrbExtractor, OptionsComeFromSettingsAndAreValidated) {
+  io::OrbParams p;
+  p.n_features = 1500;
+  p.n_levels = 6;
+  p.ini_th_fast = 18;
+  p.min_th_fast = 5;
+  const auto o = OrbExtractorOptions::from(p);
+  EXPECT_EQ(o.n_features, 1500);
+  EXPECT_EQ(o.n_levels, 6);
+  EXPECT_EQ(o.ini_th_fast, 18);
+  EXPECT_EQ(o.min_th_fast, 5);
+  EXPECT_FALSE(o.adaptive_threshold);
+
+  io::Settings settings;
+  settings.set("ORBextractor.nFeatures", "800");
+  settings.set("ORBextractor.adaptiveThreshold", "1");
+  settings.set("ORBextractor.adaptiveRatio", "0.7");
+  settings.set("ORBextractor.adaptiveMinThFAST", "2");
+  const auto s = OrbExtractorOptions::from(settings);
+  EXPECT_EQ(s.n_features, 800);
+  EXPECT_TRUE(s.adaptive_threshold);
+  EXPECT_DOUBLE_EQ(s.adaptive_ratio, 0.7);
+  EXPECT_EQ(s.adaptive_min_th, 2);
+  EXPECT_NE(s.describe().find("adaptive"), std::string::npos);
+
+  OrbExtractorOptions bad;
+  bad.min_th_fast = 30;  // above ini_th_fast
+  EXPECT_THROW(OrbExtractor{bad}, Error);
+  bad = {};
+  bad.scale_factor = 1.0;
+  EXPECT_THROW(OrbExtractor{bad}, Error);
+  OrbExtractor extractor;
+  std::vector<cv::KeyPoint> k;
+  cv::Mat d;
+  EXPECT_THROW(extractor.extract(cv::Mat(100, 100, CV_8UC3, cv::Scalar::all(0)), k, d), Error);
+}
+
+TEST(OrbExtractor, DeterministicAndParallelEqualsSerial) {
+  const cv::Mat image = test::noise_texture({640, 480}, 60, 7);
+  OrbExtractorOptions serial;
+  serial.parallel = false;
+  const Extracted a = extract(image), b = extract(image, serial);
+  OrbExtractor reused;
+  Extracted c;
+  reused.extract(test::noise_texture({320, 240}, 60, 8), c.keypoints, c.descriptors);  // other size first
+  reused.extract(image, c.keypoints, c.descriptors);
+  ASSERT_EQ(a.keypoints.size(), b.keypoints.size());
+  ASSERT_EQ(a.keypoints.size(), c.keypoints.size());
+  for (size_t i = 0; i < a.keypoints.size(); ++i) {
+    ASSERT_EQ(a.keypoints[i].pt, b.keypoints[i].pt);
+    ASSERT_EQ(a.keypoints[i].pt, c.keypoints[i].pt);
+    ASSERT_EQ(a.keypoints[i].angle, b.keypoints[i].angle);
+  }
+  EXPECT_EQ(cv::norm(a.descriptors, b.descriptors, cv::NORM_HAMMING), 0);
+  EXPECT_EQ(cv::norm(a.descriptors, c.descriptors, cv::NORM_HAMMING), 0);
+}
+
+// The descriptor itself: recomputed at the rotated position with the re-measured angle, a
+// keypoint's descriptor should change by few bits.
+TEST(OrbExtractor, SteeredBriefIsRotationInvariant) {
+  DARKSLAM_REQUIRE_SHARED();
+  const cv::Mat image = test::tum_rpy_frame(200);
+  ASSERT_FALSE(image.empty());
+  const Extracted a = extract(image);
+  cv::Mat smoothed;
+  cv::GaussianBlur(image, smoothed, cv::Size(7, 7), 2, 2, cv::BORDER_REFLECT_101);
+  for (double degrees : {30.0, 90.0}) {
+    const cv::Point2f center(image.cols / 2.0f, image.rows / 2.0f);
+    const cv::Mat R = cv::getRotationMatrix2D(center, degrees, 1.0);
+    cv::Mat rotated;
+    cv::warpAffine(image, rotated, R, image.size(), cv::INTER_LINEAR);
+    cv::Mat rotated_smoothed;
+    cv::GaussianBlur(rotated, rotated_smoothed, cv::Size(7, 7), 2, 2, cv::BORDER_REFLECT_101);
+    std::vector<cv::KeyPoint> original, moved;
+    for (const cv::KeyPoint& kp : a.keypoints) {
+      if (kp.octave != 0) continue;
+      const cv::Point2f p(static_cast<float>(R.at<double>(0, 0) * kp.pt.x + R.at<double>(0, 1) * kp.pt.y + R.at<double>(0, 2)),
+                          static_cast<float>(R.at<double>(1, 0) * kp.pt.x + R.at<double>(1, 1) * kp.pt.y + R.at<double>(1, 2)));
+      if (p.x < 20 || p.y < 20 || p.x > image.cols - 21 || p.y > image.rows - 21) continue;
+      original.push_back(kp);
+      cv::KeyPoint m = kp;
+      m.pt = cv::Point2f(std::round(p.x), std::round(p.y));
+      m.angle = intensity_centroid_angle(rotated, cv::Point(cvRound(m.pt.x), cvRound(m.pt.y)));
+      moved.push_back(m);
+    }
+    ASSERT_GT(original.size(), 100u);
+    cv::Mat d1(static_cast<int>(original.size()), 32, CV_8U), d2(static_cast<int>(moved.size()), 32, CV_8U);
+    steered_brief(smoothed, original, d1);
+    steered_brief(rotated_smoothed, moved, d2);
+    int close = 0;
+    for (int i = 0; i < d1.rows; ++i) close += hamming(d1, i, d2, i) <= 50;
+    const double fraction = static_cast<double>(close) / d1.rows;
+    EXPECT_GE(fraction, 0.8) << degrees << " degrees";
+    // The measured angle turns with the image (angles grow clockwise in image coordinates,
+    // getRotationMatrix2D turns counter-clockwise on screen).
+    int consistent = 0;
+    for (size_t i = 0; i < original.size(); ++i) {
+      const double expected = std::fmod(original[i].angle - degrees + 720.0, 360.0);
+      const double diff = std::abs(std::remainder(moved[i].angle - expected, 360.0));
+      consistent += diff < 10.0;
+    }
+    EXPECT_GE(static_cast<double>(consistent) / original.size(), 0.8) << degrees << " degrees";
+  }
+}
+
+// The whole extractor: of the keypoints that stay in view, at least 60% are found again in the
+// rotated frame at the right place with a descriptor within 50 bits.
+TEST(OrbExtractor, RotatedFrameKeepsDescriptorsMatchable) {
+  DARKSLAM_REQUIRE_SHARED();
+  const cv::Mat image = test::tum_rpy_frame(200);
+  ASSERT_FALSE(image.empty());
+  const Extracted a = extract(image);
+  {
+    const cv::Point2f center(image.cols / 2.0f, image.rows / 2.0f);
+    const cv::Mat R = cv::getRotationMatrix2D(center, 30.0, 1.0);
+    cv::Mat rotated;
+    cv::warpAffine(image, rotated, R, image.size(), cv::INTER_LINEAR);
+    const Extracted b = extract(rotated);
+    const double f = matchable_fraction(a, b, rotated.size(), [&](cv::Point2f p) {
+      return cv::Point2f(static_cast<float>(R.at<double>(0, 0) * p.x + R.at<double>(0, 1) * p.y + R.at<double>(0, 2)),
+                         static_cast<float>(R.at<double>(1, 0) * p.x + R.at<double>(1, 1) * p.y + R.at<double>(1, 2)));
+    }, 50, 3.0);
+    EXPECT_GE(f, 0.6) << "30 degrees";
+  }
+  {
+    cv::Mat rotated;
+    cv::rotate(image, rotated, cv::ROTATE_90_CLOCKWISE);
+    const Extracted b = extract(rotated);
+    const float h = static_cast<float>(image.rows);
+    const double f = matchable_fraction(a, b, rotated.size(), [&](cv::Point2f p) { return cv::Point2f(h - 1 - p.y, p.x); },
+                                        50, 3.0);
+    EXPECT_GE(f, 0.6) << "90 degrees";
+  }
+}
+
+// A frame shrunk by 1.44 = 1.2^2 shows the same structure two pyramid levels lower: matched
+// keypoints sit at the mapped position and mostly two octaves apart, with sizes in ratio.
+TEST(OrbExtractor, ScaleChangeMovesFeaturesAcrossPyramidLevels) {
+  DARKSLAM_REQUIRE_SHARED();
+  const cv::Mat image = test::tum_rpy_frame(200);
+  ASSERT_FALSE(image.empty());
+  const double k = 1.44;
+  cv::Mat small;
+  cv::resize(image, small, cv::Size(), 1 / k, 1 / k, cv::INTER_AREA);
+  OrbExtractor extractor;
+  Extracted big, little;
+  extractor.extract(image, big.keypoints, big.descriptors);
+  for (int l = 0; l < extractor.n_levels(); ++l) {
+    EXPECT_NEAR(extractor.level_image(l).cols, image.cols / std::pow(1.2, l), 1.0);
+    EXPECT_NEAR(extractor.level_image(l).rows, image.rows / std::pow(1.2, l), 1.0);
+  }
+  extractor.extract(small, little.keypoints, little.descriptors);
+  int matched = 0, near_two = 0, eligible = 0;
+  std::array<int, 7> histogram{};  // octave difference -2..4
+  for (size_t i = 0; i < little.keypoints.size(); ++i) {
+    const cv::KeyPoint& kp = little.keypoints[i];
+    if (kp.octave > 5) continue;  // its counterpart would be beyond the top level
+    ++eligible;
+    const cv::Point2f p = kp.pt * static_cast<float>(k);
+    int best = -1, best_bits = 51;
+    for (size_t j = 0; j < big.keypoints.size(); ++j) {
+      const cv::Point2f d = big.keypoints[j].pt - p;
+      const double r = 3.0 * std::pow(1.2, big.keypoints[j].octave);
+      if (d.x * d.x + d.y * d.y > r * r) continue;
+      const int bits = hamming(little.descriptors, static_cast<int>(i), big.descriptors, static_cast<int>(j));
+      if (bits < best_bits) best_bits = bits, best = static_cast<int>(j);
+    }
+    if (best < 0) continue;
+    ++matched;
+    const int diff = big.keypoints[best].octave - kp.octave;
+    ++histogram[std::clamp(diff + 2, 0, 6)];
+    near_two += std::abs(diff - 2) <= 1;
+  }
+  EXPECT_GE(matched, eligible / 3) << "of " << eligible << " keypoints";
+  EXPECT_EQ(std::max_element(histogram.begin(), histogram.end()) - histogram.begin(), 4)
+      << "two octaves apart is the most common difference";
+  EXPECT_GE(near_two, matched * 8 / 10) << "octave difference 2 +- 1";
+}
+
+// A strongly textured quadrant must not take the features of the rest of the image.
+TEST(OrbExtractor, FeaturesAreSpreadOverTheImage) {
+  cv::Mat image = test::noise_texture({640, 480}, 25, 11);
+  test::noise_texture({320, 240}, 90, 12).copyTo(image(cv::Rect(0, 0, 320, 240)));
+  auto max_over_mean = [&](const std::vector<cv::KeyPoint>& kps) {
+    constexpr int kGrid = 4;
+    std::vector<int> cells(kGrid * kGrid, 0);
+    int n = 0;
+    for (const cv::KeyPoint& kp : kps) {
+      if (kp.octave != 0) continue;
+      const int c = std::min(kGrid - 1, static_cast<int>(kp.pt.x * kGrid / image.cols));
+      const int r = std::min(kGrid - 1, static_cast<int>(kp.pt.y * kGrid / image.rows));
+      ++cells[r * kGrid + c];
+      ++n;
+    }
+    return *std::max_element(cells.begin(), cells.end()) / (static_cast<double>(n) / cells.size());
+  };
+  const Extracted ours = extract(image);
+  OrbExtractorOptions single;  // one level so that every feature counts in the grid
+  single.n_levels = 1;
+  const Extracted ours_single = extract(image, single);
+  auto orb = cv::ORB::create(1000, 1.2f, 1);
+  std::vector<cv::KeyPoint> theirs;
+  orb->detect(image, theirs);
+  const double r_ours = max_over_mean(ours.keypoints), r_single = max_over_mean(ours_single.keypoints),
+               r_theirs = max_over_mean(theirs);
+  // The quadtree's last round splits the most populated nodes first (as ORB-SLAM2), which gives
+  // textured parts of a level somewhat more than their share; cv::ORB gives them ~5x.
+  EXPECT_LT(r_ours, 2.5);
+  EXPECT_LT(r_single, 1.6);
+  EXPECT_GT(r_theirs, r_single) << "the response-ranked detector clusters; ours should not";
+}
+
+// On a low-contrast frame most cells find nothing at threshold 20; the fallback threshold must
+// engage there and supply the corners.
+TEST(OrbExtractor, FallbackThresholdEngagesOnLowContrast) {
+  DARKSLAM_REQUIRE_SHARED();
+  cv::Mat low;
+  test::tum_rpy_frame(200).convertTo(low, CV_8U, 0.25, 100);
+  OrbExtractor with_fallback;
+  Extracted a;
+  with_fallback.extract(low, a.keypoints, a.descriptors);
+  const OrbLevelStats& s0 = with_fallback.last_level_stats()[0];
+  EXPECT_GT(s0.cells_fallback, s0.cells / 2);
+  EXPECT_LT(s0.cells_empty, s0.cells_fallback);
+  const auto weak = std::count_if(a.keypoints.begin(), a.keypoints.end(), [](const cv::KeyPoint& k) { return k.response < 20; });
+  EXPECT_GT(weak, static_cast<long>(a.keypoints.size() / 2));
+
+  OrbExtractorOptions no_fallback;
+  no_fallback.min_th_fast = no_fallback.ini_th_fast;
+  const Extracted b = extract(low, no_fallback);
+  EXPECT_LT(b.keypoints.size() * 2, a.keypoints.size()) << b.keypoints.size() << " without the fallback, "
+                                                         << a.keypoints.size() << " with it";
+}
+
+// Darker still, even the fallback finds little; thresholds from the local contrast recover the
+// corners, and leave a well-lit frame's thresholds where they were.
+TEST(OrbExtractor, AdaptiveThresholdFollowsLocalContrast) {
+  DARKSLAM_REQUIRE_SHARED();
+  const cv::Mat image = test::tum_rpy_frame(200);
+  cv::Mat dark;
+  image.convertTo(dark, CV_8U, 0.06, 4);
+  OrbExtractorOptions adaptive;
+  adaptive.adaptive_threshold = true;
+  const Extracted fixed = extract(dark);
+  OrbExtractor extractor(adaptive);
+  Extracted ours;
+  extractor.extract(dark, ours.keypoints, ours.descriptors);
+  const double dark_threshold = extractor.last_level_stats()[0].mean_ini_threshold;
+  EXPECT_GT(ours.keypoints.size(), fixed.keypoints.size() * 2);
+  EXPECT_LT(dark_threshold, 7.0);
+  extractor.extract(image, ours.keypoints, ours.descriptors);
+  const double lit_threshold = extractor.last_level_stats()[0].mean_ini_threshold;
+  EXPECT_GT(lit_threshold, 2 * dark_threshold);
+  EXPECT_EQ(ours.keypoints.size(), 1000u);
+}
