@@ -7,6 +7,7 @@
 // the mean over typical content; repetitions give the median. Figures: docs/benchmarks.md.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -15,6 +16,7 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "feature/matcher.h"
 #include "feature/orb_extractor.h"
 
 namespace fs = std::filesystem;
@@ -98,8 +100,74 @@ void BM_Orb_OpenCV(benchmark::State& state) {
   state.counters["features"] = static_cast<double>(total) / static_cast<double>(state.iterations());
 }
 
+// Features of two consecutive frames, for the matcher benchmarks.
+struct FramePair {
+  feature::FrameFeatures f1, f2;
+};
+const FramePair& frame_pair() {
+  static const FramePair pair = [] {
+    feature::OrbExtractor extractor;
+    FramePair p;
+    for (int k = 0; k < 2; ++k) {
+      std::vector<cv::KeyPoint> kps;
+      cv::Mat d;
+      extractor.extract(frames()[static_cast<size_t>(k)], kps, d);
+      auto f = feature::FrameFeatures::build_undistorted(kps, d, extractor.levels(), {0, 640, 0, 480});
+      (k == 0 ? p.f1 : p.f2) = std::move(f);
+    }
+    return p;
+  }();
+  return pair;
+}
+
+void BM_Match_BruteForce1000(benchmark::State& state) {
+  if (!have_frames(state)) return;
+  const FramePair& p = frame_pair();
+  size_t n = 0;
+  for (auto _ : state) n += feature::match_brute_force(p.f1.descriptors, p.f2.descriptors, 1.0, true).size();
+  state.counters["matches"] = static_cast<double>(n) / static_cast<double>(state.iterations());
+}
+
+// Every keypoint of frame 1 predicted at its own position in frame 2 (radius 15 px at level 0,
+// levels -1..+1 as ORB-SLAM2's motion-model search).
+void BM_Match_Projection1000(benchmark::State& state) {
+  if (!have_frames(state)) return;
+  const FramePair& p = frame_pair();
+  std::vector<feature::ProjectionQuery> queries;
+  for (int i = 0; i < static_cast<int>(p.f1.size()); ++i) {
+    queries.push_back({p.f1.undistorted_px[static_cast<size_t>(i)], p.f1.level(i), p.f1.descriptor(i), 1.0, p.f1.angle(i)});
+  }
+  feature::ProjectionSearchOptions o;
+  o.radius = 15;
+  o.levels_above = 1;
+  o.nn_ratio = 1.0;
+  o.check_orientation = true;
+  size_t n = 0;
+  for (auto _ : state) {
+    const auto r = feature::search_by_projection(queries, p.f2, o);
+    n += static_cast<size_t>(std::count_if(r.begin(), r.end(), [](int i) { return i >= 0; }));
+  }
+  state.counters["matches"] = static_cast<double>(n) / static_cast<double>(state.iterations());
+}
+
+// Epipolar search over all 1000 x 1000 pairs with a generic fundamental matrix.
+void BM_Match_Epipolar1000(benchmark::State& state) {
+  if (!have_frames(state)) return;
+  const FramePair& p = frame_pair();
+  Mat33 K;
+  K << 517.3, 0, 318.6, 0, 516.5, 255.3, 0, 0, 1;
+  const SE3 T_c2_w(Eigen::AngleAxisd(0.02, Vec3::UnitY()).toRotationMatrix(), Vec3(-0.05, 0, 0));
+  const auto g = feature::epipolar_geometry(SE3::identity(), T_c2_w, K);
+  size_t n = 0;
+  for (auto _ : state) n += feature::search_epipolar(p.f1, p.f2, g).size();
+  state.counters["matches"] = static_cast<double>(n) / static_cast<double>(state.iterations());
+}
+
 }  // namespace
 
+BENCHMARK(BM_Match_BruteForce1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Match_Projection1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Match_Epipolar1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_Ours)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OpenCV)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursSerial)->Unit(benchmark::kMillisecond);

@@ -12,3 +12,5 @@ endforeach()
 target_link_libraries(darkslam PRIVATE ${DARKSLAM_APP_LIBS})
 darkslam_target_flags(darkslam)
 set_target_properties(darkslam PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+# darkslam features (cmd_features.cpp): fundamental-matrix RANSAC and the JSON report.
+target_link_libraries(darkslam PRIVATE opencv_calib3d opencv_features2d nlohmann_json::nlohmann_json)

@@ -54,6 +54,16 @@ OrbExtractorOptions OrbExtractorOptions::from(const io::Settings& settings) {
   o.adaptive_threshold = settings.integer_or("ORBextractor.adaptiveThreshold", o.adaptive_threshold ? 1 : 0) != 0;
   o.adaptive_ratio = settings.number_or("ORBextractor.adaptiveRatio", o.adaptive_ratio);
   o.adaptive_min_th = settings.integer_or("ORBextractor.adaptiveMinThFAST", o.adaptive_min_th);
+  o.quadtree_oversample = settings.number_or("ORBextractor.quadtreeOversample", o.quadtree_oversample);
+  o.per_level_by_area = settings.integer_or("ORBextractor.levelsByArea", o.per_level_by_area ? 1 : 0) != 0;
+  const std::string descriptor = settings.string("ORBextractor.descriptor").value_or(to_string(o.descriptor));
+  if (descriptor == "opencv") {
+    o.descriptor = DescriptorBackend::OpenCV;
+  } else if (descriptor == "builtin") {
+    o.descriptor = DescriptorBackend::Builtin;
+  } else {
+    fail("{}: ORBextractor.descriptor '{}' (expected builtin or opencv)", settings.source().string(), descriptor);
+  }
   o.validate();
   return o;
 }
@@ -67,6 +77,9 @@ void OrbExtractorOptions::validate() const {
     fail("ORB extractor: min_th_fast {} (expected 1 to ini_th_fast = {})", min_th_fast, ini_th_fast);
   }
   if (cell_size < 8) fail("ORB extractor: cell_size {} (expected at least 8 pixels)", cell_size);
+  if (!(quadtree_oversample >= 1.0)) {
+    fail("ORB extractor: quadtree_oversample {} (expected at least 1)", quadtree_oversample);
+  }
   if (!(adaptive_ratio > 0)) fail("ORB extractor: adaptive_ratio {} (expected a positive factor)", adaptive_ratio);
   if (adaptive_min_th < 1 || adaptive_min_th > min_th_fast) {
     fail("ORB extractor: adaptive_min_th {} (expected 1 to min_th_fast = {})", adaptive_min_th, min_th_fast);
@@ -78,9 +91,9 @@ std::string OrbExtractorOptions::describe() const {
                              ? fmt::format("adaptive (ratio {}, floor {})", adaptive_ratio, adaptive_min_th)
                              : std::string("fixed");
   return fmt::format("ORB extractor: {} features, {} levels, scale {}, FAST {} / {} on {} px cells, {} thresholds, "
-                     "levels by {}, {} descriptors",
+                     "quadtree oversample {}, levels by {}, {} descriptors",
                      n_features, n_levels, scale_factor, ini_th_fast, min_th_fast, cell_size, adaptive,
-                     per_level_by_area ? "area" : "scale", to_string(descriptor));
+                     quadtree_oversample, per_level_by_area ? "area" : "scale", to_string(descriptor));
 }
 
 // Everything one pyramid level needs, allocated once per image size.
@@ -273,7 +286,8 @@ void OrbExtractor::process_level(int level) {
   st.candidates = static_cast<int>(lv.candidates.size());
 
   // Spread over the level, strongest per quadtree node.
-  lv.quadtree.distribute(lv.candidates, cv::Rect2f(lv.area), st.target, lv.selected);
+  lv.quadtree.distribute(lv.candidates, cv::Rect2f(lv.area), st.target, lv.selected,
+                         static_cast<int>(std::lround(options_.quadtree_oversample * st.target)));
   lv.keypoints.reserve(lv.selected.size());
   for (int i : lv.selected) {
     cv::KeyPoint kp = lv.candidates[i];

@@ -8,7 +8,8 @@
 //   2. A quadtree splits the level until it holds as many non-empty nodes as the level's share
 //      of n_features, and keeps the strongest corner (FAST score) of each node.
 //   3. Orientation by the intensity centroid of a disc of radius 15 (Rublee et al., Sec. 3.2).
-//   4. 256-bit steered BRIEF on the level smoothed by a 7x7 Gaussian (sigma 2).
+//   4. 256-bit steered BRIEF on the level smoothed by a 7x7 Gaussian (sigma 2): OpenCV's
+//      rBRIEF (cv::ORB::compute on the level with our keypoints and angles), or our own.
 // Keypoints keep at least 19 px (at their level) from the image border, so every sample of the
 // rotated 31x31 patch lies inside the image.
 #pragma once
@@ -48,11 +49,17 @@ struct OrbExtractorOptions {
   double adaptive_ratio = 0.5;
   int adaptive_min_th = 3;
 
+  // Quadtree nodes per level as a multiple of the level's feature count; the strongest node
+  // winners are kept. 1 is ORB-SLAM2 (one feature per node, the most even spread); larger
+  // values keep stronger, more repeatable corners at the cost of spread (see docs/benchmarks.md).
+  double quadtree_oversample = 1.0;
   // Features per level: true gives each level a share proportional to its area (uniform
   // density in level pixels, as the issue asks); false uses ORB-SLAM2's and OpenCV's share
   // proportional to 1/scale.
   bool per_level_by_area = true;
-  DescriptorBackend descriptor = DescriptorBackend::Builtin;
+  // OpenCV's learned pattern gives ~8% more RANSAC inliers on tum_fr1_rpy than our Gaussian
+  // pattern (docs/benchmarks.md), so it is the default (ORBextractor.descriptor).
+  DescriptorBackend descriptor = DescriptorBackend::OpenCV;
   bool parallel = true;  // levels processed concurrently with cv::parallel_for_
 
   // The ORBextractor.* keys of the foundation's settings, other fields at their defaults.

@@ -34,9 +34,10 @@ void QuadtreeDistributor::split(const Node& node, const std::vector<cv::KeyPoint
 }
 
 void QuadtreeDistributor::distribute(const std::vector<cv::KeyPoint>& corners, const cv::Rect2f& area,
-                                     int target, std::vector<int>& selected) {
+                                     int keep, std::vector<int>& selected, int nodes) {
   selected.clear();
-  if (corners.empty() || target <= 0) return;
+  if (corners.empty() || keep <= 0) return;
+  const int target = std::max(keep, nodes);
   const int n = static_cast<int>(corners.size());
   order_.resize(n);
   std::iota(order_.begin(), order_.end(), 0);
@@ -106,11 +107,11 @@ void QuadtreeDistributor::distribute(const std::vector<cv::KeyPoint>& corners, c
     }
     selected.push_back(best);
   }
-  if (static_cast<int>(selected.size()) > target) {
-    std::nth_element(selected.begin(), selected.begin() + target, selected.end(), [&](int a, int b) {
+  if (static_cast<int>(selected.size()) > keep) {
+    std::nth_element(selected.begin(), selected.begin() + keep, selected.end(), [&](int a, int b) {
       return corners[a].response > corners[b].response || (corners[a].response == corners[b].response && a < b);
     });
-    selected.resize(target);
+    selected.resize(keep);
   }
   std::sort(selected.begin(), selected.end());
 }

@@ -16,10 +16,13 @@ namespace darkslam::feature {
 // Reusable workspace (allocations survive between calls).
 class QuadtreeDistributor {
  public:
-  // Indices into `corners` of at most `target` selected corners (strongest per node, then by
-  // response if more nodes than target remain). Corners outside `area` are clamped into it.
+  // Indices into `corners` (increasing) of at most `target` selected corners: the tree is split
+  // until it has `nodes` nodes (default: target), each node offers its strongest corner, and
+  // the `target` strongest offers are kept. nodes = target is ORB-SLAM2's distribution; larger
+  // values trade spatial spread for corner strength (nodes >= corners keeps the strongest
+  // corners regardless of position). Corners outside `area` are clamped into it.
   void distribute(const std::vector<cv::KeyPoint>& corners, const cv::Rect2f& area, int target,
-                  std::vector<int>& selected);
+                  std::vector<int>& selected, int nodes = 0);
 
  private:
   struct Node {

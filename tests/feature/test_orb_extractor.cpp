@@ -179,6 +179,21 @@ TEST(OrbExtractor, DeterministicAndParallelEqualsSerial) {
   EXPECT_EQ(cv::norm(a.descriptors, c.descriptors, cv::NORM_HAMMING), 0);
 }
 
+TEST(OrbExtractor, DescriptorBackendsShareKeypoints) {
+  const cv::Mat image = test::noise_texture({640, 480}, 60, 9);
+  OrbExtractorOptions builtin, opencv;
+  builtin.descriptor = DescriptorBackend::Builtin;
+  opencv.descriptor = DescriptorBackend::OpenCV;
+  const Extracted a = extract(image, builtin), b = extract(image, opencv);
+  ASSERT_EQ(a.keypoints.size(), b.keypoints.size());
+  for (size_t i = 0; i < a.keypoints.size(); ++i) {
+    ASSERT_EQ(a.keypoints[i].pt, b.keypoints[i].pt);
+    ASSERT_EQ(a.keypoints[i].angle, b.keypoints[i].angle);
+  }
+  EXPECT_EQ(b.descriptors.rows, static_cast<int>(b.keypoints.size()));
+  EXPECT_GT(cv::norm(a.descriptors, b.descriptors, cv::NORM_HAMMING), 0) << "different patterns";
+}
+
 // The descriptor itself: recomputed at the rotated position with the re-measured angle, a
 // keypoint's descriptor should change by few bits.
 TEST(OrbExtractor, SteeredBriefIsRotationInvariant) {
