@@ -1,5 +1,7 @@
 #include "support/test_support.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 
 namespace fs = std::filesystem;
 
@@ -23,6 +26,40 @@ fs::path shared_dir() {
   }
   const fs::path p = (source_dir() / ".." / "shared").lexically_normal();
   return fs::is_directory(p / "data") ? p : fs::path();
+}
+
+fs::path dark_benchmark_dir() {
+  if (const char* env = std::getenv("DARKSLAM_DARK_BENCHMARK"); env && *env) return fs::path(env);
+  const fs::path shared = shared_dir();
+  if (shared.empty()) return {};
+  const fs::path out = binary_dir() / "dark-benchmark";
+  const char* levels[] = {"shaded", "semidark", "dark", "extreme"};
+  auto complete = [&] {
+    for (const char* l : levels)
+      if (!fs::exists(out / (std::string("fr1_rpy_") + l) / ".complete")) return false;
+    return true;
+  };
+  if (complete()) return out;
+  fs::create_directories(out);
+  const int fd = open((out / ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+  if (fd < 0) throw std::runtime_error("cannot create " + (out / ".lock").string());
+  flock(fd, LOCK_EX);  // another test process may be building it: wait for it
+  if (!complete()) {
+    std::string cmd = "'";
+    cmd += (shared / "tools" / "make-dark-benchmark").string();
+    cmd += "' '";
+    cmd += out.string();
+    cmd += "'";
+    const CommandResult r = run_command(cmd);
+    if (r.exit_code != 0 || !complete()) {
+      flock(fd, LOCK_UN);
+      close(fd);
+      throw std::runtime_error("make-dark-benchmark failed: " + r.output);
+    }
+  }
+  flock(fd, LOCK_UN);
+  close(fd);
+  return out;
 }
 
 TempDir::TempDir() {

@@ -16,6 +16,12 @@ std::filesystem::path binary_dir();
 // The darkslam executable built with the tests.
 std::filesystem::path darkslam_exe();
 
+// The low-light benchmark levels fr1_rpy_{shaded,semidark,dark,extreme} built by
+// ../shared/tools/make-dark-benchmark. $DARKSLAM_DARK_BENCHMARK names an existing copy; otherwise
+// they are built once into build/dark-benchmark (about 2 minutes on 2 cores; concurrent tests wait
+// on a lock instead of building twice). Empty path when ../shared is absent; throws if the tool fails.
+std::filesystem::path dark_benchmark_dir();
+
 // A fresh empty folder for one test, removed when the object goes out of scope.
 class TempDir {
  public:
