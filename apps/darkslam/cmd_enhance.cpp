@@ -1,0 +1,126 @@
+// darkslam enhance: runs an enhancer over an image, a folder of images or a dataset and writes
+// the results (a dataset keeps its layout, timestamps and ground truth).
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "command.h"
+#include "common/error.h"
+#include "common/progress.h"
+#include "common/timer.h"
+#include "enhance/enhancer.h"
+#include "io/atomic_file.h"
+#include "io/dataset.h"
+#include "io/dataset_writer.h"
+
+namespace fs = std::filesystem;
+
+namespace darkslam::app {
+
+namespace {
+
+struct EnhanceArgs {
+  std::string enhancer;
+  std::string in;
+  fs::path out;
+  fs::path models;
+  bool list = false;
+  bool gray = false;
+};
+
+void print_methods() {
+  std::printf("Enhancer specs: METHOD[:PARAM=VALUE,...][+denoise=KIND[,PARAM=VALUE,...]]...\n\n");
+  for (const auto& m : enhance::list_methods()) {
+    std::printf("%s\n    %s\n", m.name.c_str(), m.summary.c_str());
+    std::printf("    parameters: %s\n", m.parameters.empty() ? "none" : m.parameters.c_str());
+  }
+}
+
+// The image to write: the colour result where there is one (and --gray is not given).
+const cv::Mat& result_image(const enhance::EnhanceOutput& out, bool gray) {
+  return gray || out.color.empty() ? out.gray : out.color;
+}
+
+int run_enhance(const EnhanceArgs& args) {
+  if (args.list) {
+    print_methods();
+    return 0;
+  }
+  if (args.enhancer.empty() || args.in.empty() || args.out.empty()) {
+    std::fprintf(stderr, "darkslam enhance: --enhancer, --in and --out are required (or --list)\n");
+    return 2;
+  }
+  enhance::EnhancerOptions options;
+  options.models_dir = args.models;
+  auto enhancer = enhance::make_enhancer(args.enhancer, options);
+  spdlog::info("enhancer {}", enhancer->spec());
+  enhance::EnhanceOutput out;
+
+  const fs::path in_path(args.in);
+  std::error_code ec;
+  if (fs::is_regular_file(in_path, ec) && io::is_image_file(in_path)) {
+    // 8-bit, gray stays gray, colour becomes BGR.
+    cv::Mat input = cv::imread(in_path.string(), cv::IMREAD_ANYCOLOR);
+    if (input.empty()) fail("cannot read image {}", in_path.string());
+    if (input.channels() == 4) cv::cvtColor(input, input, cv::COLOR_BGRA2BGR);
+    enhancer->apply(input, out);
+    io::ensure_directory(args.out);
+    const fs::path target = args.out / (in_path.stem().string() + ".png");
+    io::write_image_atomic(target, result_image(out, args.gray));
+    spdlog::info("wrote {}", target.string());
+    return 0;
+  }
+
+  // A dataset, or a plain folder of images (read in name order; its timestamps do not matter).
+  io::DatasetOptions dataset_options;
+  const auto kind = io::detect_dataset_kind(in_path);
+  if (kind == io::DatasetKind::Folder) dataset_options.fps = 1.0;
+  auto dataset = io::open_dataset(args.in, dataset_options);
+  io::DatasetWriter writer(*dataset, args.out);
+  Progress progress("enhance", dataset->size());
+  Stopwatch clock;
+  double enhance_ms = 0.0;
+  size_t frames = 0;
+  while (auto frame = dataset->next()) {
+    Stopwatch t;
+    enhancer->apply(frame->image, out);
+    enhance_ms += t.elapsed_ms();
+    writer.write(*frame, result_image(out, args.gray));
+    progress.update(++frames);
+  }
+  writer.finish();
+  progress.finish();
+  spdlog::info("{} frames enhanced into {} ({:.1f} ms per frame for the enhancer, {:.1f} s in all)", frames,
+               args.out.string(), frames ? enhance_ms / static_cast<double>(frames) : 0.0, clock.elapsed_s());
+  return 0;
+}
+
+RunFn setup(CLI::App& sub) {
+  auto args = std::make_shared<EnhanceArgs>();
+  sub.add_option("--enhancer", args->enhancer,
+                 "Enhancer spec, e.g. none, gamma:2, hist, clahe:clip=2,tiles=8, sci:medium, zerodce, "
+                 "zerodcepp:scale=12, onnx:PATH,preset=enlightengan, sci:medium+denoise=bilateral (see --list)");
+  sub.add_option("--in", args->in,
+                 "An image file, a folder of images, or a dataset (TUM, EuRoC, KITTI, video; a spec as for "
+                 "--dataset elsewhere)");
+  sub.add_option("--out", args->out,
+                 "Output folder: IMAGE.png for one image, the same file names for a folder, the same layout "
+                 "(timestamps, ground truth, calibration) for a dataset; a video becomes a TUM layout");
+  sub.add_option("--models", args->models,
+                 "Folder of the learned models' weights (*.json + *.f32.bin); default $DARKSLAM_MODELS, then "
+                 "../shared/models");
+  sub.add_flag("--gray", args->gray, "Write the gray image feature extraction uses, even where the method makes colour");
+  sub.add_flag("--list", args->list, "Print every method with its parameters and defaults, and exit");
+  return [args] { return run_enhance(*args); };
+}
+
+const Registration reg{"enhance", "Enhance low-light images, folders or datasets with a chosen method", setup};
+
+}  // namespace
+
+}  // namespace darkslam::app
