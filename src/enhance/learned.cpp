@@ -8,6 +8,7 @@
 
 #include "common/error.h"
 #include "enhance/methods.h"
+#include "enhance/nn_kernels.h"
 
 namespace darkslam::enhance {
 
@@ -18,19 +19,18 @@ void OutputRows::prepare(int height, int width) const {
 
 void OutputRows::put(int y, const float* r, const float* g, const float* b, int width) const {
   if (bgr8) {
-    uint8_t* dst = bgr8->ptr<uint8_t>(y);
+    const auto& px = nn::kernels().pixels;
     const float offset = rounding == Rounding::Nearest ? 0.5f : 0.0f;
-    // clip then floor; values are >= 0 after the clip, so the cast truncates = floors.
-    const auto to_u8 = [offset](float v) {
-      float s = v * 255.0f + offset;
-      s = s < 0.0f ? 0.0f : (s > 255.0f ? 255.0f : s);
-      return static_cast<uint8_t>(s);
-    };
-    for (int x = 0; x < width; ++x) {
-      dst[3 * x + 0] = to_u8(b[x]);
-      dst[3 * x + 1] = to_u8(g[x]);
-      dst[3 * x + 2] = to_u8(r[x]);
-    }
+    thread_local std::vector<uint8_t> bytes;
+    bytes.resize(3 * static_cast<size_t>(width));
+    uint8_t* planes[3] = {bytes.data(), bytes.data() + width, bytes.data() + 2 * width};
+    px.to_u8(b, offset, width, planes[0]);
+    px.to_u8(g, offset, width, planes[1]);
+    px.to_u8(r, offset, width, planes[2]);
+    const cv::Mat channels[3] = {cv::Mat(1, width, CV_8U, planes[0]), cv::Mat(1, width, CV_8U, planes[1]),
+                                 cv::Mat(1, width, CV_8U, planes[2])};
+    cv::Mat dst(1, width, CV_8UC3, bgr8->ptr<uint8_t>(y));
+    cv::merge(channels, 3, dst);
   }
   if (rgb32) {
     float* dst = rgb32->ptr<float>(y);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 
 #include "common/error.h"
 #include "enhance/nn_kernels.h"
@@ -108,8 +109,16 @@ Conv::Conv(int cin, int cout, int kernel, std::span<const float> weight, std::sp
   pack();
 }
 
+int Conv::choose_block() const {
+  const KernelSet& k = kernels();
+  for (int b : kBlocks) {
+    if (b >= cout_ && b <= k.max_block) return b;
+  }
+  return k.max_block;
+}
+
 void Conv::pack() {
-  const int block = kernels().block;
+  const int block = choose_block();
   packed_block_ = block;
   const int blocks = (cout_ + block - 1) / block;
   const int taps = k_ * k_;
@@ -161,7 +170,10 @@ void Conv::run(std::span<const float* const> in, FeatureMap& out, Activation act
     fail("convolution {}->{}: given {} input planes and an output of {} channels", cin_, cout_, in.size(), out.channels());
   }
   const KernelSet& k = kernels();
-  if (k.block != packed_block_) fail("convolution packed for blocks of {}, kernels use {}: built before force_kernel_isa()", packed_block_, k.block);
+  if (packed_block_ > k.max_block || packed_block_ != choose_block()) {
+    fail("convolution packed for blocks of {} outputs, which the {} kernels do not use: built before force_kernel_isa()",
+         packed_block_, k.isa);
+  }
   std::vector<float*> out_planes(cout_);
   for (int o = 0; o < cout_; ++o) out_planes[o] = out.row(o, 0);
   std::vector<const float*> res_planes;
@@ -182,7 +194,8 @@ void Conv::run(std::span<const float* const> in, FeatureMap& out, Activation act
   job.out = out_planes.data();
   job.residual = residual ? res_planes.data() : nullptr;
   job.act = act;
-  const auto fn = k_ == 3 ? k.conv3x3 : k.conv1x1;
+  const int slot = static_cast<int>(std::find(std::begin(kBlocks), std::end(kBlocks), packed_block_) - std::begin(kBlocks));
+  const ConvFn fn = k_ == 3 ? k.conv3x3[slot] : k.conv1x1[slot];
   parallel_rows(out.height(), [&](int y0, int y1) { fn(job, y0, y1); });
 }
 

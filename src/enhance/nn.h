@@ -75,6 +75,7 @@ class Conv {
            const FeatureMap* residual = nullptr) const;
 
  private:
+  int choose_block() const;
   void pack();
   int cin_ = 0, cout_ = 0, k_ = 0;
   std::vector<float> weight_;  // PyTorch layout, kept for folding and merging

@@ -1,6 +1,7 @@
 // The convolution inner loops, written once and compiled per instruction set: the including
 // file defines DARKSLAM_NN_NS (namespace), DARKSLAM_NN_VW (floats per vector register) and
-// DARKSLAM_NN_BLOCK (output channels per block) and is built with matching -m flags.
+// DARKSLAM_NN_MAX_BLOCK (most output channels per block: as many accumulators as the registers
+// hold) and is built with matching -m flags.
 //
 // GCC/Clang vector types (`vec`) are used instead of intrinsics: plain arithmetic on them
 // compiles to SSE, AVX2 or AVX-512 as the flags allow, and they make the register blocking
@@ -16,7 +17,7 @@ namespace darkslam::enhance::nn::DARKSLAM_NN_NS {
 namespace {
 
 constexpr int VW = DARKSLAM_NN_VW;
-constexpr int BLOCK = DARKSLAM_NN_BLOCK;
+constexpr int MAX_BLOCK = DARKSLAM_NN_MAX_BLOCK;
 typedef float vec __attribute__((vector_size(VW * sizeof(float))));
 typedef int ivec __attribute__((vector_size(VW * sizeof(float))));
 
@@ -72,7 +73,7 @@ inline vec activate(vec v, Activation act) {
   return v;
 }
 
-template <int K>
+template <int K, int BLOCK>
 void conv_rows(const ConvJob& job, int y0, int y1) {
   constexpr int R = K / 2;
   const int blocks = (job.cout + BLOCK - 1) / BLOCK;
@@ -125,8 +126,66 @@ void depthwise_rows(const DepthwiseJob& job, int y0, int y1) {
   }
 }
 
+// A vector of n <= VW floats from p (the rest zero) for the row tails.
+inline vec load_n(const float* p, int n) {
+  if (n == VW) return load(p);
+  vec v{};
+  std::memcpy(&v, p, static_cast<size_t>(n) * sizeof(float));
+  return v;
+}
+
+void curve_shared(const float* x, const float* r0, const float* r1, float f, int steps, int n, float* out) {
+  for (int i = 0; i < n; i += VW) {
+    const int m = n - i < VW ? n - i : VW;
+    const vec r = load_n(r0 + i, m) * (1.0f - f) + load_n(r1 + i, m) * f;
+    vec v = load_n(x + i, m);
+    for (int k = 0; k < steps; ++k) v = v + r * (v * v - v);
+    store(out + i, v, m);
+  }
+}
+
+void curve_steps(const float* x, const float* const* r, int steps, int n, float* out) {
+  for (int i = 0; i < n; i += VW) {
+    const int m = n - i < VW ? n - i : VW;
+    vec v = load_n(x + i, m);
+    for (int k = 0; k < steps; ++k) v = v + load_n(r[k] + i, m) * (v * v - v);
+    store(out + i, v, m);
+  }
+}
+
+void retinex(const float* x, const float* s, int n, float* out) {
+  for (int i = 0; i < n; i += VW) {
+    const int m = n - i < VW ? n - i : VW;
+    const vec xv = load_n(x + i, m);
+    vec illu = load_n(s + i, m) + xv;
+    illu = illu < 1e-4f ? 1e-4f : illu;
+    illu = illu > 1.0f ? 1.0f : illu;
+    vec r = xv / illu;
+    r = r < 0.0f ? 0.0f : r;
+    r = r > 1.0f ? 1.0f : r;
+    store(out + i, r, m);
+  }
+}
+
+void to_u8(const float* v, float offset, int n, unsigned char* out) {
+  typedef unsigned char bvec __attribute__((vector_size(VW)));
+  for (int i = 0; i < n; i += VW) {
+    const int m = n - i < VW ? n - i : VW;
+    vec s = load_n(v + i, m) * 255.0f + offset;
+    s = s < 0.0f ? 0.0f : s;
+    s = s > 255.0f ? 255.0f : s;
+    const bvec b = __builtin_convertvector(__builtin_convertvector(s, ivec), bvec);
+    std::memcpy(out + i, &b, static_cast<size_t>(m));
+  }
+}
+
 }  // namespace
 
-const KernelSet kernel_set{DARKSLAM_NN_ISA, BLOCK, conv_rows<3>, conv_rows<1>, depthwise_rows};
+const KernelSet kernel_set{DARKSLAM_NN_ISA,
+                           MAX_BLOCK,
+                           {conv_rows<3, 4>, conv_rows<3, 8>, MAX_BLOCK >= 16 ? conv_rows<3, 16> : nullptr},
+                           {conv_rows<1, 4>, conv_rows<1, 8>, MAX_BLOCK >= 16 ? conv_rows<1, 16> : nullptr},
+                           depthwise_rows,
+                           {curve_shared, curve_steps, retinex, to_u8}};
 
 }  // namespace darkslam::enhance::nn::DARKSLAM_NN_NS

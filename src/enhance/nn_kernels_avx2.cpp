@@ -2,5 +2,5 @@
 #define DARKSLAM_NN_NS avx2
 #define DARKSLAM_NN_ISA "avx2"
 #define DARKSLAM_NN_VW 8
-#define DARKSLAM_NN_BLOCK 8
+#define DARKSLAM_NN_MAX_BLOCK 8
 #include "enhance/nn_kernels.inl"

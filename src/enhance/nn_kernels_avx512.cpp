@@ -2,5 +2,5 @@
 #define DARKSLAM_NN_NS avx512
 #define DARKSLAM_NN_ISA "avx512"
 #define DARKSLAM_NN_VW 16
-#define DARKSLAM_NN_BLOCK 16
+#define DARKSLAM_NN_MAX_BLOCK 16
 #include "enhance/nn_kernels.inl"

@@ -2,5 +2,5 @@
 #define DARKSLAM_NN_NS baseline
 #define DARKSLAM_NN_ISA "baseline"
 #define DARKSLAM_NN_VW 4
-#define DARKSLAM_NN_BLOCK 8
+#define DARKSLAM_NN_MAX_BLOCK 8
 #include "enhance/nn_kernels.inl"

@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "enhance/learned.h"
+#include "enhance/nn_kernels.h"
 
 namespace darkslam::enhance {
 
@@ -42,19 +43,12 @@ class Sci : public LearnedModel {
     out_conv_.run(f1_.planes(), s_, Activation::Sigmoid);
 
     out.prepare(h, w);
+    const auto& px = nn::kernels().pixels;
     nn::for_rows(h, [&](int y0, int y1) {
       std::array<std::vector<float>, 3> v;
       for (auto& c : v) c.resize(static_cast<size_t>(w));
       for (int y = y0; y < y1; ++y) {
-        for (int c = 0; c < 3; ++c) {
-          const float* x = x_.row(x_.channels() == 1 ? 0 : c, y);
-          const float* s = s_.row(c, y);
-          float* d = v[c].data();
-          for (int i = 0; i < w; ++i) {
-            const float illu = std::clamp(s[i] + x[i], 1e-4f, 1.0f);
-            d[i] = std::clamp(x[i] / illu, 0.0f, 1.0f);
-          }
-        }
+        for (int c = 0; c < 3; ++c) px.retinex(x_.row(x_.channels() == 1 ? 0 : c, y), s_.row(c, y), w, v[c].data());
         out.put(y, v[0].data(), v[1].data(), v[2].data(), w);
       }
     });

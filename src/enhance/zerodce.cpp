@@ -5,6 +5,7 @@
 
 #include "common/error.h"
 #include "enhance/learned.h"
+#include "enhance/nn_kernels.h"
 
 namespace darkslam::enhance {
 
@@ -51,19 +52,16 @@ class ZeroDce : public LearnedModel {
     conv7_.run(cat(x1_, x6_), r_, Activation::Tanh);
 
     out.prepare(h, w);
+    const auto& px = nn::kernels().pixels;
     nn::for_rows(h, [&](int y0, int y1) {
       std::array<std::vector<float>, 3> v;
       for (auto& c : v) c.resize(static_cast<size_t>(w));
       for (int y = y0; y < y1; ++y) {
         for (int c = 0; c < 3; ++c) {
-          const float* src = x_.row(x_.channels() == 1 ? 0 : c, y);
-          float* d = v[c].data();
-          for (int i = 0; i < w; ++i) d[i] = src[i];
           // torch.split(x_r, 3, dim=1): curve k, channel c is plane 3k + c.
-          for (int k = 0; k < kIterations; ++k) {
-            const float* r = r_.row(3 * k + c, y);
-            for (int i = 0; i < w; ++i) d[i] = d[i] + r[i] * (d[i] * d[i] - d[i]);
-          }
+          const float* r[kIterations];
+          for (int k = 0; k < kIterations; ++k) r[k] = r_.row(3 * k + c, y);
+          px.curve_steps(x_.row(x_.channels() == 1 ? 0 : c, y), r, kIterations, w, v[c].data());
         }
         out.put(y, v[0].data(), v[1].data(), v[2].data(), w);
       }

@@ -14,6 +14,7 @@
 
 #include "common/error.h"
 #include "enhance/learned.h"
+#include "enhance/nn_kernels.h"
 
 namespace darkslam::enhance {
 
@@ -97,6 +98,7 @@ class ZeroDcePP : public LearnedModel {
 
     out.prepare(h, w);
     const float* lut = detail::unit_lut();
+    const auto& px = nn::kernels().pixels;
     nn::for_rows(h, [&](int y0, int y1) {
       std::array<std::vector<float>, 3> v;
       for (auto& c : v) c.resize(static_cast<size_t>(w));
@@ -119,12 +121,7 @@ class ZeroDcePP : public LearnedModel {
           } else {
             for (int i = 0; i < w; ++i) d[i] = lut[src[3 * i + 2 - c]];
           }
-          for (int i = 0; i < w; ++i) {
-            const float r = ra[i] * (1.0f - f) + rb[i] * f;
-            float x = d[i];
-            for (int k = 0; k < kIterations; ++k) x = x + r * (x * x - x);
-            d[i] = x;
-          }
+          px.curve_shared(d, ra, rb, f, kIterations, w, d);
         }
         out.put(y, v[0].data(), v[1].data(), v[2].data(), w);
       }
