@@ -52,22 +52,48 @@ SE3 pose_from(const LineReader& reader, const Vec3& p, double qw, double qx, dou
   return SE3(Quat(qw, qx, qy, qz), p);
 }
 
-void check_increasing(const LineReader& reader, const Trajectory& traj, int64_t t_ns) {
-  if (!traj.empty() && t_ns <= traj.back().t_ns) {
+void check_increasing(const LineReader& reader, const Trajectory& traj, int64_t t_ns, bool allow_equal) {
+  if (!traj.empty() && (t_ns < traj.back().t_ns || (t_ns == traj.back().t_ns && !allow_equal))) {
     reader.fail(fmt::format("timestamp {} does not increase (previous {})", format_seconds(t_ns),
                             format_seconds(traj.back().t_ns)));
   }
+}
+
+bool is_nan_text(std::string_view field) {
+  if (!field.empty() && (field.front() == '-' || field.front() == '+')) field.remove_prefix(1);
+  return field.size() == 3 && (field[0] == 'n' || field[0] == 'N') && (field[1] == 'a' || field[1] == 'A') &&
+         (field[2] == 'n' || field[2] == 'N');
 }
 
 }  // namespace
 
 Trajectory read_trajectory(const fs::path& file, TrajectoryFormat format,
                            const std::vector<int64_t>* kitti_times_ns) {
+  TrajectoryReadOptions options;
+  options.kitti_times_ns = kitti_times_ns;
+  return read_trajectory(file, format, options);
+}
+
+Trajectory read_trajectory(const fs::path& file, TrajectoryFormat format, const TrajectoryReadOptions& options,
+                           TrajectoryReadInfo* info) {
+  const std::vector<int64_t>* kitti_times_ns = options.kitti_times_ns;
   LineReader reader(file);
   Trajectory traj;
   std::string line;
+  size_t kitti_line = 0;  // KITTI poses read so far, skipped ones included
+  if (info) *info = {};
   while (reader.next(line)) {
     const auto f = LineReader::split(line, format == TrajectoryFormat::Euroc);
+    if (options.skip_nan_poses) {
+      const size_t first_pose_field = format == TrajectoryFormat::Kitti ? 0 : 1;
+      bool has_nan = false;
+      for (size_t i = first_pose_field; i < f.size(); ++i) has_nan = has_nan || is_nan_text(f[i]);
+      if (has_nan) {
+        if (info) ++info->nan_poses_skipped;
+        if (format == TrajectoryFormat::Kitti) ++kitti_line;
+        continue;
+      }
+    }
     StampedPose sp;
     if (format == TrajectoryFormat::Tum) {
       if (f.size() != 8) {
@@ -94,7 +120,7 @@ Trajectory read_trajectory(const fs::path& file, TrajectoryFormat format,
       if ((R * R.transpose() - Mat33::Identity()).norm() > 1e-2 || R.determinant() < 0) {
         reader.fail("rotation block is not a rotation matrix");
       }
-      const size_t i = traj.size();
+      const size_t i = kitti_line++;
       if (kitti_times_ns) {
         if (i >= kitti_times_ns->size()) {
           reader.fail(fmt::format("more poses than timestamps ({})", kitti_times_ns->size()));
@@ -105,7 +131,7 @@ Trajectory read_trajectory(const fs::path& file, TrajectoryFormat format,
       }
       sp.T_w_c = SE3::from_matrix(m);
     }
-    check_increasing(reader, traj, sp.t_ns);
+    check_increasing(reader, traj, sp.t_ns, options.allow_equal_timestamps);
     traj.push_back(sp);
   }
   return traj;

@@ -37,6 +37,22 @@ Trajectory read_trajectory(const std::filesystem::path& file, TrajectoryFormat f
                            const std::vector<int64_t>* kitti_times_ns = nullptr);
 Trajectory read_trajectory(const std::filesystem::path& file);  // detected format
 
+// Reading other systems' outputs and real ground truth, which break the strict rules above.
+struct TrajectoryReadOptions {
+  const std::vector<int64_t>* kitti_times_ns = nullptr;
+  // Skip lines whose pose fields contain "nan" (how some systems mark frames without a pose)
+  // instead of failing; a skipped KITTI line still uses up its timestamp.
+  bool skip_nan_poses = false;
+  // Accept a timestamp equal to the previous one (real ground truth has a few, e.g. TUM
+  // fr2/desk); timestamps still must not decrease.
+  bool allow_equal_timestamps = false;
+};
+struct TrajectoryReadInfo {
+  size_t nan_poses_skipped = 0;
+};
+Trajectory read_trajectory(const std::filesystem::path& file, TrajectoryFormat format,
+                           const TrajectoryReadOptions& options, TrajectoryReadInfo* info = nullptr);
+
 // Written atomically (temporary name, then rename).
 void write_trajectory(const std::filesystem::path& file, const Trajectory& trajectory,
                       TrajectoryFormat format);

@@ -119,3 +119,50 @@ TEST(StateLog, RoundTripAndBadState) {
         << e.what();
   }
 }
+
+TEST(Trajectory, NanPosesSkippedOnlyWhenAsked) {
+  test::TempDir dir;
+  test::write_file(dir / "t.txt",
+                   "1.0 0 0 0 0 0 0 1\n"
+                   "2.0 nan nan nan nan nan nan nan\n"
+                   "3.0 1 2 3 0 0 0 1\n");
+  EXPECT_THROW(read_trajectory(dir / "t.txt", TrajectoryFormat::Tum), ParseError);
+  TrajectoryReadOptions options;
+  options.skip_nan_poses = true;
+  TrajectoryReadInfo info;
+  const Trajectory t = read_trajectory(dir / "t.txt", TrajectoryFormat::Tum, options, &info);
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(info.nan_poses_skipped, 1u);
+  EXPECT_EQ(t[1].t_ns, 3'000'000'000);
+  EXPECT_DOUBLE_EQ(t[1].T_w_c.translation().z(), 3.0);
+}
+
+TEST(Trajectory, SkippedKittiNanLineUsesUpItsTimestamp) {
+  test::TempDir dir;
+  test::write_file(dir / "k.txt",
+                   "1 0 0 0 0 1 0 0 0 0 1 0\n"
+                   "NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN NaN\n"
+                   "1 0 0 5 0 1 0 0 0 0 1 0\n");
+  const std::vector<int64_t> times = {10, 20, 30};
+  TrajectoryReadOptions options;
+  options.kitti_times_ns = &times;
+  options.skip_nan_poses = true;
+  const Trajectory t = read_trajectory(dir / "k.txt", TrajectoryFormat::Kitti, options);
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t[1].t_ns, 30);
+  EXPECT_DOUBLE_EQ(t[1].T_w_c.translation().x(), 5.0);
+}
+
+TEST(Trajectory, EqualTimestampsOnlyWhenAllowed) {
+  test::TempDir dir;
+  test::write_file(dir / "t.txt",
+                   "1.0 0 0 0 0 0 0 1\n"
+                   "1.0 1 0 0 0 0 0 1\n"
+                   "2.0 2 0 0 0 0 0 1\n");
+  EXPECT_THROW(read_trajectory(dir / "t.txt", TrajectoryFormat::Tum), ParseError);
+  TrajectoryReadOptions options;
+  options.allow_equal_timestamps = true;
+  EXPECT_EQ(read_trajectory(dir / "t.txt", TrajectoryFormat::Tum, options).size(), 3u);
+  test::write_file(dir / "d.txt", "2.0 0 0 0 0 0 0 1\n1.0 1 0 0 0 0 0 1\n");
+  EXPECT_THROW(read_trajectory(dir / "d.txt", TrajectoryFormat::Tum, options), ParseError);
+}
