@@ -6,11 +6,11 @@ namespace darkslam::eval {
 
 namespace {
 
-nlohmann::json stats_json(const ErrorStats& s) {
+nlohmann::ordered_json stats_json(const ErrorStats& s) {
   return {{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"std", s.std}, {"min", s.min}, {"max", s.max}};
 }
 
-nlohmann::json optional_json(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
+nlohmann::ordered_json optional_json(const std::optional<double>& v) { return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(); }
 
 std::string stats_row(const char* name, const ErrorStats& s, double factor) {
   return fmt::format("{:<22} {:>10.4f} {:>10.4f} {:>10.4f} {:>10.4f} {:>10.4f} {:>10.4f}\n", name, s.rmse * factor,
@@ -19,8 +19,8 @@ std::string stats_row(const char* name, const ErrorStats& s, double factor) {
 
 }  // namespace
 
-nlohmann::json to_json(const EvalResult& r, const EvalOptions& o) {
-  nlohmann::json j;
+nlohmann::ordered_json to_json(const EvalResult& r, const EvalOptions& o) {
+  nlohmann::ordered_json j;
   j["matched"] = r.matched;
   j["scale"] = r.alignment.s;
   j["ate"] = stats_json(r.ate_m);

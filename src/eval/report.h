@@ -12,7 +12,7 @@ namespace darkslam::eval {
 // {"matched": n, "scale": s, "ate": {"rmse","mean","median","std","min","max"},
 //  "aoe_deg": {...}, "rpe": {"delta", "unit", "pairs", "trans_m": {...}, "rot_deg": {...}},
 //  "cr": x, "cr_t": x, "c_ate_rmse": x or null, ...} (see README, "darkslam eval").
-nlohmann::json to_json(const EvalResult& result, const EvalOptions& options);
+nlohmann::ordered_json to_json(const EvalResult& result, const EvalOptions& options);
 std::string format_table(const EvalResult& result, const EvalOptions& options);
 
 }  // namespace darkslam::eval

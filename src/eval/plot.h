@@ -1,0 +1,34 @@
+// A picture of one evaluation, drawn by gnuplot (Debian package gnuplot-nox): the top view of
+// the aligned estimate against ground truth (the plane of largest spread), and the errors over
+// time.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "eval/evaluate.h"
+#include "io/trajectory.h"
+
+namespace darkslam::eval {
+
+struct PlotInput {
+  io::Trajectory gt;             // ground truth (cropped to the frames' span)
+  io::Trajectory est_aligned;    // the whole estimate, aligned into the ground-truth world
+  PoseErrors errors;             // per matched pair
+  double ate_threshold_m = 0.10; // drawn as a line
+  double gap_s = 1.0;            // lines break where consecutive poses are farther apart
+  std::string title;
+};
+
+// Both trajectories of the evaluation, the estimate aligned with result.alignment.
+PlotInput plot_input(const io::Trajectory& est, const io::Trajectory& gt, const EvalResult& result,
+                     const EvalOptions& options, const std::string& title);
+
+// Writes a PNG (temporary name, then rename). The top view shows the two axes along which the
+// ground truth spreads most. Throws darkslam::Error when gnuplot is missing or fails.
+void write_plot(const std::filesystem::path& png, const PlotInput& input);
+
+// True when a gnuplot executable is on PATH.
+bool gnuplot_available();
+
+}  // namespace darkslam::eval
