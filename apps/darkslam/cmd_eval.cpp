@@ -10,6 +10,8 @@
 #include "eval/evaluate.h"
 #include "eval/plot.h"
 #include "eval/report.h"
+#include "eval/tracking_states.h"
+#include "io/state_log.h"
 #include "io/atomic_file.h"
 
 namespace fs = std::filesystem;
@@ -17,7 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct EvalArgs {
-  std::string gt, est, frames, dataset, format, json, plot;
+  std::string gt, est, frames, dataset, format, states, json, plot;
   std::string align = "sim3", rot_from = "positions", assoc = "nearest", delta_unit = "frames";
   size_t align_first = 0;
   double max_diff = 0.02, interp_gap = 0.5, delta = 1.0;
@@ -57,9 +59,15 @@ int run_eval(const EvalArgs& a) {
               est_nan ? fmt::format(" ({} NaN poses skipped)", est_nan).c_str() : "", a.gt.c_str(),
               gt_nan ? fmt::format(" ({} NaN poses skipped)", gt_nan).c_str() : "");
   std::fputs(eval::format_table(r, o).c_str(), stdout);
+  nlohmann::ordered_json json = eval::to_json(r, o);
+  if (!a.states.empty()) {
+    const eval::TrackingSummary tracking = eval::summarize_states(io::read_state_log(a.states));
+    std::fputs(eval::format_tracking(tracking).c_str(), stdout);
+    json["tracking"] = eval::to_json(tracking);
+  }
 
   if (!a.json.empty()) {
-    io::write_text_atomic(a.json, eval::to_json(r, o).dump(2) + "\n");
+    io::write_text_atomic(a.json, json.dump(2) + "\n");
     std::printf("wrote %s\n", a.json.c_str());
   }
   if (!a.plot.empty()) {
@@ -118,6 +126,8 @@ darkslam::app::RunFn setup(CLI::App& sub) {
   sub.add_option("--max-pose-interval", a->max_pose_interval, "CR: most time one correct pose can earn (s)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  sub.add_option("--states", a->states,
+                 "The run's per-frame state log (states.txt): adds initialization time, losses and maps");
   sub.add_option("--json", a->json, "Write the results as JSON to this file");
   sub.add_option("--plot", a->plot, "Write a PNG: top view of estimate and ground truth, errors over time (gnuplot)");
   return [a] { return run_eval(*a); };

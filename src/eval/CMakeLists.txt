@@ -5,5 +5,5 @@ if(TARGET darkslam_enhance)
   list(APPEND EVAL_DEPS darkslam::enhance)
 endif()
 darkslam_module(eval
-  SOURCES association.cpp alignment.cpp metrics.cpp correct_rate.cpp evaluate.cpp report.cpp plot.cpp matching.cpp
+  SOURCES association.cpp alignment.cpp metrics.cpp correct_rate.cpp evaluate.cpp report.cpp plot.cpp matching.cpp tracking_states.cpp
   DEPS ${EVAL_DEPS})

@@ -167,3 +167,26 @@ TEST(EvalCli, NoCorrectPoseGivesNullNotNan) {
   EXPECT_EQ(j.at("cr").get<double>(), 0.0);
   EXPECT_NE(r.output.find("C-ATE RMSE n/a"), std::string::npos) << r.output;
 }
+
+TEST(EvalCli, StateLogAddsTrackingSummary) {
+  test::TempDir dir;
+  write_pair(dir);
+  std::string states = "# timestamp state map_id\n";
+  for (int i = 0; i < 100; ++i) {
+    const char* state = i < 10 ? "NOT_INITIALIZED" : (i >= 50 && i < 55 ? "LOST" : "OK");
+    states += fmt::format("{:.6f} {} {}\n", 100.0 + 0.05 * i, state, i < 10 ? -1 : (i < 55 ? 0 : 1));
+  }
+  test::write_file(dir / "states.txt", states);
+  const auto r = test::run_command(eval_cmd("--gt " + q(dir / "gt.txt") + " --est " + q(dir / "est.txt") +
+                                            " --states " + q(dir / "states.txt") + " --json " + q(dir / "r.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("initialized after 0.50 s"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(io::read_file(dir / "r.json")).at("tracking");
+  EXPECT_EQ(j.at("frames").get<int>(), 100);
+  EXPECT_EQ(j.at("ok").get<int>(), 85);
+  EXPECT_EQ(j.at("lost").get<int>(), 5);
+  EXPECT_EQ(j.at("not_initialized").get<int>(), 10);
+  EXPECT_EQ(j.at("losses").get<int>(), 1);
+  EXPECT_EQ(j.at("maps").get<int>(), 2);
+  EXPECT_NEAR(j.at("init_time_s").get<double>(), 0.5, 1e-9);
+}
