@@ -32,6 +32,18 @@ class OpenCvOrb : public FeatureExtractor {
   cv::Ptr<cv::ORB> orb_;
 };
 
+class DarkslamOrb : public FeatureExtractor {
+ public:
+  explicit DarkslamOrb(const feature::OrbExtractorOptions& options) : extractor_(options) {}
+  std::string name() const override { return fmt::format("darkslam-orb ({})", extractor_.options().describe()); }
+  void extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) override {
+    extractor_.extract(gray, keypoints, descriptors);
+  }
+
+ private:
+  feature::OrbExtractor extractor_;
+};
+
 double mean_of(const std::vector<PairMatches>& pairs, size_t PairMatches::*field) {
   if (pairs.empty()) return 0.0;
   double sum = 0.0;
@@ -42,6 +54,21 @@ double mean_of(const std::vector<PairMatches>& pairs, size_t PairMatches::*field
 }  // namespace
 
 std::unique_ptr<FeatureExtractor> make_opencv_orb(int n_features) { return std::make_unique<OpenCvOrb>(n_features); }
+
+std::unique_ptr<FeatureExtractor> make_darkslam_orb(const feature::OrbExtractorOptions& options) {
+  return std::make_unique<DarkslamOrb>(options);
+}
+
+std::unique_ptr<FeatureExtractor> make_extractor(const std::string& name, int n_features) {
+  if (n_features < 1) fail("extractor: the number of features must be positive, got {}", n_features);
+  if (name == "opencv") return make_opencv_orb(n_features);
+  if (name == "darkslam") {
+    feature::OrbExtractorOptions options;
+    options.n_features = n_features;
+    return make_darkslam_orb(options);
+  }
+  fail("unknown extractor '{}' (expected darkslam or opencv)", name);
+}
 
 double MatchingResult::mean_inliers() const { return mean_of(pairs, &PairMatches::inliers); }
 double MatchingResult::mean_matches() const { return mean_of(pairs, &PairMatches::matches); }

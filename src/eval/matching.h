@@ -17,12 +17,12 @@
 #include <opencv2/core/types.hpp>
 
 #include "enhance/enhancer.h"
+#include "feature/orb_extractor.h"
 #include "io/dataset.h"
 
 namespace darkslam::eval {
 
-// The extractor under test, behind a small interface so that the project's own ORB extractor
-// can replace OpenCV's.
+// The extractor under test, behind a small interface: the project's ORB extractor or OpenCV's.
 class FeatureExtractor {
  public:
   virtual ~FeatureExtractor() = default;
@@ -32,8 +32,12 @@ class FeatureExtractor {
   virtual void extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) = 0;
 };
 
+// The project's ORB extractor (feature/orb_extractor.h), named with its full configuration.
+std::unique_ptr<FeatureExtractor> make_darkslam_orb(const feature::OrbExtractorOptions& options = {});
 // cv::ORB with ORB-SLAM's settings: 1000 features, 8 levels, scale 1.2, FAST threshold 20.
 std::unique_ptr<FeatureExtractor> make_opencv_orb(int n_features = 1000);
+// "darkslam" or "opencv" with n_features; Error for another name.
+std::unique_ptr<FeatureExtractor> make_extractor(const std::string& name, int n_features = 1000);
 
 struct MatchingOptions {
   size_t step = 1;                   // pairs (0, K), (K, 2K), ...

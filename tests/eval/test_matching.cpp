@@ -5,8 +5,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include "common/error.h"
 #include "eval/matching.h"
+#include "io/text.h"
 #include "support/test_support.h"
 
 using namespace darkslam;
@@ -183,4 +186,51 @@ TEST(Matching, RealFramesOfTumFr1Rpy) {
   ASSERT_EQ(j.size(), 2u);
   EXPECT_EQ(j[0].at("sequence"), "tum_fr1_rpy");
   EXPECT_DOUBLE_EQ(j[0].at("mean_inliers").get<double>(), lit.mean_inliers());
+}
+
+TEST(Matching, TheProjectsExtractorIsNamed) {
+  auto ours = make_extractor("darkslam");
+  EXPECT_NE(ours->name().find("darkslam-orb"), std::string::npos);
+  EXPECT_NE(ours->name().find("1000 features"), std::string::npos);
+  EXPECT_NE(make_extractor("opencv", 500)->name().find("opencv-orb(n=500"), std::string::npos);
+  EXPECT_THROW(make_extractor("sift"), Error);
+}
+
+namespace {
+std::string q(const fs::path& p) { return fmt::format("'{}'", p.string()); }
+}  // namespace
+
+TEST(MatchesCli, TablePerSequenceAndEnhancerAndJson) {
+  test::TempDir dir;
+  write_sequence(dir / "seq", 4);
+  const auto r = test::run_command(fmt::format("{} matches --dataset {} --fps 30 --enhancer none --enhancer gamma:2 "
+                                               "--quiet --json {}",
+                                               q(test::darkslam_exe()), q(dir / "seq"), q(dir / "m.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("extractor: darkslam-orb"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("gamma"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(io::read_file(dir / "m.json"));
+  ASSERT_EQ(j.size(), 2u);
+  EXPECT_EQ(j[0].at("sequence"), "seq");
+  EXPECT_EQ(j[0].at("enhancer"), "none");
+  EXPECT_EQ(j[0].at("pairs").get<int>(), 3);
+  EXPECT_GT(j[0].at("mean_inliers").get<double>(), 100.0);
+  EXPECT_LE(j[0].at("mean_inliers").get<double>(), j[0].at("mean_matches").get<double>());
+  EXPECT_NE(j[1].at("enhancer").get<std::string>().find("gamma"), std::string::npos);
+}
+
+TEST(MatchesCli, Errors) {
+  test::TempDir dir;
+  write_sequence(dir / "seq", 2);
+  const std::string exe = q(test::darkslam_exe());
+  auto r = test::run_command(exe + " matches --enhancer none");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  r = test::run_command(exe + " matches --dataset " + q(dir / "seq") + " --fps 30 --extractor sift");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  r = test::run_command(exe + " matches --dataset " + q(dir / "seq") + " --fps 30 --enhancer nosuchmethod --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("nosuchmethod"), std::string::npos) << r.output;
+  r = test::run_command(exe + " matches --dataset " + q(dir / "missing") + " --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("missing"), std::string::npos) << r.output;
 }
