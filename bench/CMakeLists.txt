@@ -3,7 +3,7 @@
 # docs/benchmarks.md.
 file(GLOB DARKSLAM_BENCH_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp")
 set(DARKSLAM_BENCH_LIBS)
-foreach(module common io geometry enhance feature eval sim optimize map slam)
+foreach(module common io geometry enhance feature place eval sim optimize map slam)
   if(TARGET darkslam_${module})
     list(APPEND DARKSLAM_BENCH_LIBS darkslam::${module})
   endif()
