@@ -55,7 +55,6 @@ int64_t Rng::poisson(double mean) {
   }
   // PTRS (Hörmann 1993, algorithm PTRS), constants from the paper.
   const double slam = std::sqrt(mean);
-  const double log_mean = std::log(mean);
   const double b = 0.931 + 2.53 * slam;
   const double a = -0.059 + 0.02483 * b;
   const double inv_alpha = 1.1239 + 1.1328 / (b - 3.4);
@@ -67,6 +66,7 @@ int64_t Rng::poisson(double mean) {
     const double k = std::floor((2.0 * a / us + b) * u + mean + 0.43);
     if (us >= 0.07 && v <= vr) return static_cast<int64_t>(k);
     if (k < 0.0 || (us < 0.013 && v > us)) continue;
+    const double log_mean = std::log(mean);  // the slow path only (~14% of draws)
     if (std::log(v) + std::log(inv_alpha) - std::log(a / (us * us) + b) <= -mean + k * log_mean - std::lgamma(k + 1.0)) {
       return static_cast<int64_t>(k);
     }
