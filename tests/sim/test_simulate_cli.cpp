@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -45,37 +46,23 @@ void make_subset(const fs::path& dst, size_t first, size_t step, size_t max_fram
   fs::copy_file(src / "camera.yaml", dst / "camera.yaml");
 }
 
-// A subset of tum_fr1_rpy (every 12th frame, 61 frames) and what the reference model makes of
-// it with the parameters make-dark-benchmark uses for the dark level (--exposure 0.12 --seed 1).
-// Built once into the build folder (about 10 s) and shared by the tests of this file.
-struct Reference {
-  fs::path subset, dark;
-};
-const Reference& reference() {
-  static Reference ref = [] {
-    const fs::path root = test::binary_dir() / "test-data" / "sim-agreement";
-    Reference r{root / "subset", root / "dark"};
-    if (fs::exists(root / ".complete")) return r;
+// Every 12th frame of tum_fr1_rpy (61 frames), the input of the agreement tests. Built once
+// into the build folder and shared by the tests of this file.
+const fs::path& agreement_subset() {
+  static const fs::path dir = [] {
+    const fs::path root = test::binary_dir() / "test-data" / "sim-agreement-subset";
+    if (fs::exists(root / ".complete")) return root;
     // Built under a private name and renamed, so parallel test processes never see half of it.
-    const fs::path tmp = test::binary_dir() / "test-data" / fmt::format("sim-agreement.tmp{}", getpid());
+    const fs::path tmp = test::binary_dir() / "test-data" / fmt::format("sim-agreement-subset.tmp{}", getpid());
     fs::remove_all(tmp);
-    make_subset(tmp / "subset", 0, 12, 1000);
-    const std::string cmd = fmt::format("/usr/bin/python3 {} {} {} --exposure 0.12 --seed 1",
-                                        (test::shared_dir() / "tools" / "lowlight_sim.py").string(),
-                                        (tmp / "subset").string(), (tmp / "dark").string());
-    const auto result = run_command(cmd);
-    if (result.exit_code != 0) {
-      ADD_FAILURE() << "reference simulator failed (needs python3-numpy python3-opencv): " << cmd << "\n"
-                    << result.output;
-      return r;
-    }
+    make_subset(tmp, 0, 12, 1000);
     test::write_file(tmp / ".complete", "");
     std::error_code ec;
     fs::rename(tmp, root, ec);
     if (ec) fs::remove_all(tmp);  // another process got there first
-    return r;
+    return root;
   }();
-  return ref;
+  return dir;
 }
 
 // Twelve consecutive frames (100..111) of tum_fr1_rpy, for the tests that need motion between
@@ -116,22 +103,34 @@ fs::path simulated(const std::string& name, const std::string& options, const fs
 
 }  // namespace
 
-// Agreement with make-dark-benchmark (its model, its parameters, its seed): mean DN within 2%.
+// Agreement with what make-dark-benchmark produces (its dark level, the same input frames):
+// mean DN within 2%.
 TEST(SimulateAgreement, DarkPresetMeanDnWithinTwoPercentOfReference) {
   DARKSLAM_REQUIRE_SHARED();
-  const fs::path ours = simulated("dark", "--preset dark", reference().subset);
-  const double ref = mean_dn(reference().dark);
+  const fs::path ours = simulated("dark", "--preset dark", agreement_subset());
+  const fs::path benchmark = test::dark_benchmark_dir() / "fr1_rpy_dark";
+  auto subset = io::open_dataset(agreement_subset().string());
+  double sum = 0;
+  size_t n = 0;
+  for (const auto& e : dynamic_cast<io::ImageListDataset&>(*subset).entries()) {
+    const cv::Mat img = cv::imread((benchmark / e.relative_path).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(img.empty()) << benchmark / e.relative_path;
+    sum += cv::mean(img)[0], ++n;
+  }
+  const double ref = sum / static_cast<double>(n);
   const double mine = mean_dn(ours);
+  EXPECT_EQ(n, 61u);
   EXPECT_GT(ref, 5.0);  // the dark level is about 12 DN
-  EXPECT_NEAR(mine / ref, 1.0, 0.02) << "ours " << mine << " DN, reference " << ref << " DN";
+  EXPECT_NEAR(mine / ref, 1.0, 0.02) << "ours " << mine << " DN, make-dark-benchmark " << ref << " DN";
+  std::printf("mean DN: ours %.4f, make-dark-benchmark %.4f (ratio %.5f)\n", mine, ref, mine / ref);
 }
 
 // Photon-transfer curve: pixels grouped by their input value share one expected signal; the
 // variance of their output against its mean has slope 1/K (K = 10000/255 e-/DN).
 TEST(SimulateAgreement, DarkPresetPhotonTransferSlopeWithinFivePercentOfOneOverK) {
   DARKSLAM_REQUIRE_SHARED();
-  const fs::path ours = simulated("dark-ptc", "--preset dark", reference().subset);
-  auto src = io::open_dataset(reference().subset.string(), {.fps = 0, .color = io::ColorMode::Gray, .expected_size = {}});
+  const fs::path ours = simulated("dark-ptc", "--preset dark", agreement_subset());
+  auto src = io::open_dataset(agreement_subset().string(), {.fps = 0, .color = io::ColorMode::Gray, .expected_size = {}});
   auto out = io::open_dataset(ours.string(), {.fps = 0, .color = io::ColorMode::Gray, .expected_size = {}});
   std::vector<double> sum(256, 0), sum2(256, 0), count(256, 0);
   while (auto s = src->next()) {
@@ -164,6 +163,8 @@ TEST(SimulateAgreement, DarkPresetPhotonTransferSlopeWithinFivePercentOfOneOverK
   }
   const double one_over_k = 255.0 / 10000.0;
   EXPECT_NEAR(sxy / sxx, one_over_k, 0.05 * one_over_k) << "bins: " << means.size();
+  std::printf("photon transfer slope %.6f DN/DN over %zu bins, 1/K = %.6f (ratio %.4f)\n", sxy / sxx, means.size(),
+              one_over_k, sxy / sxx / one_over_k);
 }
 
 TEST(SimulateCli, WritesTheLayoutItReadWithTimestampsAndGroundTruth) {
