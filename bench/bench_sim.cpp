@@ -1,6 +1,7 @@
 // Speed of the simulators: the room scene set-up, one rendered frame, the sensor model, and
 // the simulator's per-frame work on a real image. Figures go into docs/benchmarks.md.
 #include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
 
 #include <opencv2/core.hpp>
 
@@ -67,5 +68,26 @@ static void BM_SimulateFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SimulateFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A whole frame of darkslam render (luminance, photometry, sensor model; not the PNG) on one
+// thread: its CPU time is the work per frame whatever else the machine is doing, and an idle
+// machine with n cores renders about n / (that time) frames a second.
+static void BM_RenderFrameOneThread(benchmark::State& state) {
+  tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+  Scene scene = make_room_scene();
+  scene.set_work_plane_illuminance(1.0);
+  const Renderer renderer(scene, render_camera(20.0));
+  const SensorModel sensor({}, 1, cv::Size(640, 480));
+  const double k = PhotometricCamera{}.electrons_per_nit(0.05);
+  const auto poses = bench_poses(400);
+  cv::Mat luminance;
+  uint64_t i = 0;
+  for (auto _ : state) {
+    renderer.render(poses[i % poses.size()], luminance);
+    benchmark::DoNotOptimize(sensor.expose(luminance * k, i++).data);
+  }
+  state.counters["frames/s/core"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_RenderFrameOneThread)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -34,17 +34,6 @@ std::optional<Hit> Scene::raycast(const Ray& ray, double t_min) const {
   return best;
 }
 
-double Scene::direct_illuminance(const Vec3& p_w, const Vec3& n_w) const {
-  double e = 0.0;
-  for (const auto& light : lights) {
-    const Vec3 to_light = light.position_w - p_w;
-    const double d2 = to_light.squaredNorm();
-    const double cos_incidence = n_w.dot(to_light) / std::sqrt(d2);
-    if (cos_incidence > 0) e += light.intensity_cd * cos_incidence / d2;  // inverse-square law
-  }
-  return e;
-}
-
 double Scene::indirect_illuminance() const {
   double area = 0.0, weighted = 0.0;
   for (const auto& f : faces) {

@@ -5,6 +5,7 @@
 // World frame of the room: metres, z up, origin on the floor at the centre of the room.
 #pragma once
 
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -78,6 +79,18 @@ class Scene {
   // Multiplies every lamp's intensity so that work_plane_illuminance() == lux.
   void set_work_plane_illuminance(double lux);
 };
+
+// Inline: called for every pixel the renderer shades.
+inline double Scene::direct_illuminance(const Vec3& p_w, const Vec3& n_w) const {
+  double e = 0.0;
+  for (const auto& light : lights) {
+    const Vec3 to_light = light.position_w - p_w;
+    const double d2 = to_light.squaredNorm();
+    const double cos_incidence = n_w.dot(to_light) / std::sqrt(d2);
+    if (cos_incidence > 0) e += light.intensity_cd * cos_incidence / d2;  // inverse-square law
+  }
+  return e;
+}
 
 // The indoor room: 6 x 5 x 2.8 m, textured walls, floor and ceiling, a table with crates in
 // the middle and cabinets, shelves and boxes along the walls, four ceiling lamps. Always the

@@ -7,6 +7,8 @@
 // edge that lies on a texel boundary exactly in place at every level.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -36,6 +38,41 @@ class Texture {
   double texel_m_ = 0.005;
   double mean_ = 0.0;
 };
+
+// Inline: called for every pixel the renderer shades.
+inline float Texture::bilinear(int level, double x, double y) const {
+  const cv::Mat& m = levels_[static_cast<size_t>(level)];
+  // Clamp to the edge texels' centres.
+  x = std::clamp(x, 0.0, m.cols - 1.0);
+  y = std::clamp(y, 0.0, m.rows - 1.0);
+  const int x0 = std::min(static_cast<int>(x), m.cols - 2 < 0 ? 0 : m.cols - 2);
+  const int y0 = std::min(static_cast<int>(y), m.rows - 2 < 0 ? 0 : m.rows - 2);
+  const int x1 = std::min(x0 + 1, m.cols - 1), y1 = std::min(y0 + 1, m.rows - 1);
+  const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+  const uint8_t* r0 = m.ptr<uint8_t>(y0);
+  const uint8_t* r1 = m.ptr<uint8_t>(y1);
+  const float top = r0[x0] + fx * (r0[x1] - r0[x0]);
+  const float bottom = r1[x0] + fx * (r1[x1] - r1[x0]);
+  return (top + fy * (bottom - top)) * (1.0f / 255.0f);
+}
+
+inline float Texture::sample(double s_m, double t_m, double footprint_m) const {
+  // Level of detail log2(footprint / texel), piecewise linear between powers of two (exact
+  // at them, continuous, monotonic): e + (m - 1) for ratio = m 2^e, m in [1, 2).
+  int exponent = 0;
+  const double mantissa = 2.0 * std::frexp(std::max(footprint_m / texel_m_, 1.0), &exponent);
+  const double lod = (exponent - 1) + (mantissa - 1.0);
+  const int max_level = levels() - 1;
+  const int l0 = std::min(static_cast<int>(lod), max_level);
+  const int l1 = std::min(l0 + 1, max_level);
+  const float w = l0 == l1 ? 0.0f : static_cast<float>(lod - l0);
+  auto at = [&](int l) {
+    const double scale = 1.0 / (texel_m_ * static_cast<double>(1 << l));
+    return bilinear(l, s_m * scale - 0.5, t_m * scale - 0.5);
+  };
+  const float a = at(l0);
+  return w > 0.0f ? a + w * (at(l1) - a) : a;
+}
 
 // Painters. All draw into a CV_8UC1 reflectance map; sizes are in texels.
 // Recursive rectangle subdivision with outlines, cells from `max_cell` down to `min_cell`.
