@@ -52,6 +52,9 @@ darkslam::app::RunFn setup(CLI::App& sub) {
   sub.add_option("--gain", o.sensor.gain_db, "Analog gain before quantization [dB, default 0]")->check(CLI::Range(0.0, 48.0));
   sub.add_option("--gamma", o.sensor.gamma, "Output encoding exponent [-]: 255 (DN/255)^(1/gamma); 1 = linear [default 1]")
       ->check(CLI::Range(0.1, 10.0));
+  sub.add_option("--blur-samples", o.blur_samples,
+                 "Motion blur: mean of this many views over the exposure time [count; 0 or 1 = off, default 0]")
+      ->check(CLI::Range(0, 64));
   sub.add_flag("--noise-free", args->noise_free, "No shot or read noise: the expected value of every pixel, quantized");
   sub.add_flag("--quiet", args->quiet, "No progress line");
 

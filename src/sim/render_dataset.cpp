@@ -45,6 +45,7 @@ void RenderOptions::validate() const {
   if (laps < 1 || laps > 100) fail("--laps must be within 1..100");
   if (!(fps > 0 && fps <= 1000)) fail("--fps must be within (0, 1000] Hz");
   if (frames < 1 || frames > 1000000) fail("--frames must be within 1..1000000");
+  if (blur_samples < 0 || blur_samples > 64) fail("--blur-samples must be within 0..64");
   if (!(lux >= 0 && lux <= 1e5)) fail("--lux must be within 0..100000 lx");
   if (!(camera.f_number > 0.5 && camera.f_number < 64)) fail("--f-number must be within 0.5..64");
   if (!(camera.exposure_time_s >= 0 && camera.exposure_time_s <= 10)) fail("--exposure-time must be within 0..10 s");
@@ -56,10 +57,11 @@ void RenderOptions::validate() const {
 
 std::string RenderOptions::describe() const {
   return fmt::format("scene {}, trajectory {} ({} laps), {} frames at {} Hz, {} lx, seed {}; camera f/{}, exposure {} s, "
-                     "pixel {} um, QE {}; sensor: {}",
+                     "pixel {} um, QE {}, motion blur {}; sensor: {}",
                      scene, trajectory, laps, frames, fps, lux, seed, camera.f_number,
                      camera.exposure_time_s > 0 ? camera.exposure_time_s : 1.0 / fps, camera.pixel_pitch_um,
-                     camera.quantum_efficiency, sensor.describe());
+                     camera.quantum_efficiency,
+                     blur_samples > 1 ? fmt::format("{} samples", blur_samples) : std::string("off"), sensor.describe());
 }
 
 io::CameraParams render_camera(double fps) {
@@ -127,7 +129,14 @@ RenderReport render_dataset(const fs::path& out_dir, const RenderOptions& option
     t_s.push_back(static_cast<double>(t_ns) * 1e-9);
     trajectory.push_back({t_ns, SE3()});
   }
-  const auto poses = rectangle_trajectory(RectanglePath{}, t_s, options.frames / options.fps, options.laps, options.seed);
+  const double duration_s = options.frames / options.fps;
+  const auto poses = rectangle_trajectory(RectanglePath{}, t_s, duration_s, options.laps, options.seed);
+  // Views over each exposure interval for the motion blur (the path is smooth in time).
+  const int blur_n = options.blur_samples > 1 ? options.blur_samples : 0;
+  std::vector<double> sub_t_s;
+  for (double t : t_s)
+    for (int j = 0; j < blur_n; ++j) sub_t_s.push_back(t + ((j + 0.5) / blur_n - 0.5) * report.exposure_time_s);
+  const auto sub_poses = rectangle_trajectory(RectanglePath{}, sub_t_s, duration_s, options.laps, options.seed);
   for (size_t i = 0; i < poses.size(); ++i) trajectory[i].T_w_c = poses[i];
   io::ensure_directory(out_dir / "rgb");
   io::write_trajectory(out_dir / "groundtruth.txt", trajectory, io::TrajectoryFormat::Tum);
@@ -140,7 +149,17 @@ RenderReport render_dataset(const fs::path& out_dir, const RenderOptions& option
   double sum_dn = 0.0;
   cv::Mat luminance, signal_e;
   for (size_t i = 0; i < trajectory.size(); ++i) {
-    renderer.render(trajectory[i].T_w_c, luminance);
+    if (blur_n == 0) {
+      renderer.render(trajectory[i].T_w_c, luminance);
+    } else {
+      cv::Mat view;
+      luminance = cv::Mat::zeros(camera.height, camera.width, CV_32FC1);
+      for (int j = 0; j < blur_n; ++j) {
+        renderer.render(sub_poses[i * static_cast<size_t>(blur_n) + static_cast<size_t>(j)], view);
+        luminance += view;
+      }
+      luminance /= blur_n;
+    }
     cv::multiply(luminance, electrons_per_nit, signal_e);
     const cv::Mat image = sensor.expose(signal_e, i);
     const std::string rel = fmt::format("rgb/{:06d}.png", i);

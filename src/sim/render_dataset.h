@@ -6,6 +6,8 @@
 // pitch p collects QE * E * q * p^2 * T electrons in the exposure time T, with q photons per
 // lux-second-square-metre of the light's spectrum. The sensor model (sensor_model.h) turns
 // them into 8-bit values. The lamps are set so that the room's work plane gets --lux.
+// With blur_samples > 1 each frame integrates the scene over its exposure interval (centred on
+// the timestamp, whose pose is the ground truth) as the mean of that many rendered views.
 #pragma once
 
 #include <cstdint>
@@ -48,6 +50,7 @@ struct RenderOptions {
   uint64_t seed = 1;       // sensor noise and hand-held shake; the room itself is fixed
   PhotometricCamera camera;
   SensorParams sensor;     // full well, read noise, gain, gamma, noise on/off
+  int blur_samples = 0;    // > 1: motion blur, the mean of that many views over the exposure
   bool progress = true;
 
   void validate() const;   // Error naming the option

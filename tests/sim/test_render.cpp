@@ -184,6 +184,28 @@ TEST(RenderCli, LuxPresetsAreOrderedInMeanBrightness) {
   EXPECT_LT(mean_dn(rendered("lux-zero", "--frames 2 --lux 0")), 0.05);  // only read noise: rounds to 0
 }
 
+// Motion blur integrates the moving view over the exposure: it keeps the light and removes detail.
+TEST(RenderCli, MotionBlurSmoothsTheImageAndKeepsItsBrightness) {
+  // 3 frames a lap at 1 Hz: 3.5 m/s, so a 0.1 s exposure moves the camera by 35 cm.
+  const std::string common = "--frames 3 --fps 1 --laps 1 --noise-free --exposure-time 0.1 --lux 10";
+  const fs::path sharp = rendered("blur-off", common);
+  const fs::path blurred = rendered("blur-on", common + " --blur-samples 12");
+  auto gradient_energy = [](const fs::path& dir) {
+    auto d = io::open_dataset(dir.string());
+    double sum = 0;
+    while (auto f = d->next()) {
+      cv::Mat gx, gy;
+      cv::Sobel(f->image, gx, CV_32F, 1, 0);
+      cv::Sobel(f->image, gy, CV_32F, 0, 1);
+      sum += cv::norm(gx, cv::NORM_L2SQR) + cv::norm(gy, cv::NORM_L2SQR);
+    }
+    return sum;
+  };
+  EXPECT_LT(gradient_energy(blurred), 0.7 * gradient_energy(sharp));
+  EXPECT_NEAR(mean_dn(blurred) / mean_dn(sharp), 1.0, 0.05);
+  EXPECT_EQ(read_text(sharp / "groundtruth.txt"), read_text(blurred / "groundtruth.txt"));  // mid-exposure poses
+}
+
 TEST(RenderCli, RejectsBadParametersWithClearMessages) {
   test::TempDir tmp;
   const std::string out = (tmp / "out").string();
@@ -203,6 +225,7 @@ TEST(RenderCli, RejectsBadParametersWithClearMessages) {
       {fmt::format("--out {} --preset dusk", out), 2, "dusk"},
       {fmt::format("--out {} --preset dark --lux 3", out), 2, "excludes"},
       {fmt::format("--out {} --laps 0", out), 2, "--laps"},
+      {fmt::format("--out {} --blur-samples 100", out), 2, "--blur-samples"},
       {fmt::format("--out {} --frames 2", (tmp / "file").string()), 1, "cannot create directory"},
   };
   for (const auto& c : cases) {
