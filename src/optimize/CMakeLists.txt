@@ -1,0 +1,3 @@
+darkslam_module(optimize
+  SOURCES pose_optimizer.cpp bundle_adjuster.cpp
+  DEPS darkslam::common Ceres::ceres)

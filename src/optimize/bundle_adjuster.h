@@ -1,0 +1,56 @@
+// Bundle adjustment over keyframe poses and map points (ORB-SLAM2's LocalBundleAdjustment and
+// GlobalBundleAdjustment): Huber loss, a first pass, then outliers (chi-square > 5.991 or behind
+// the camera) are dropped and a second pass runs without them. Fixed keyframes anchor the gauge
+// (and, for local BA, the boundary of the local window).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "common/types.h"
+#include "optimize/reprojection_error.h"
+
+namespace darkslam::optimize {
+
+struct BAKeyframe {
+  SE3 T_c_w;
+  bool fixed = false;
+};
+
+struct BAPoint {
+  Vec3 p_w;
+};
+
+struct BAObservation {
+  size_t keyframe = 0;  // index into the keyframe vector
+  size_t point = 0;     // index into the point vector
+  Vec2 px;              // undistorted keypoint position
+  double inv_sigma2 = 1.0;
+};
+
+struct BAOptions {
+  int iterations_first = 5;
+  int iterations_second = 10;
+  double chi2_threshold = 5.991;
+  double huber_delta = 2.447;  // sqrt(5.991)
+  bool second_pass = true;
+  int threads = 1;
+  // When set and it becomes true (a new keyframe arrived), the solver stops early.
+  const std::atomic<bool>* abort = nullptr;
+};
+
+struct BAResult {
+  std::vector<bool> outlier;  // per observation, after the final pass
+  int n_outliers = 0;
+  double initial_rms_px = 0;  // RMS of the whitened residual over inliers
+  double final_rms_px = 0;
+  bool aborted = false;
+};
+
+// Refines the non-fixed poses and all points in place.
+BAResult bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAPoint>& points,
+                       const std::vector<BAObservation>& observations, const PinholeIntrinsics& intrinsics,
+                       const BAOptions& options = {});
+
+}  // namespace darkslam::optimize
