@@ -1,0 +1,210 @@
+// darkslam run: the whole pipeline on a dataset — enhancement, ORB extraction, tracking and
+// local mapping — writing a per-frame trajectory, the state of every frame, the keyframes and a
+// summary with per-stage timing.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "command.h"
+#include "common/error.h"
+#include "common/progress.h"
+#include "common/stats.h"
+#include "common/timer.h"
+#include "enhance/enhancer.h"
+#include "io/atomic_file.h"
+#include "io/dataset.h"
+#include "io/settings.h"
+#include "io/state_log.h"
+#include "io/trajectory.h"
+#include "slam/system.h"
+
+namespace fs = std::filesystem;
+
+namespace darkslam::app {
+namespace {
+
+struct RunArgs {
+  std::string dataset;
+  std::string config;
+  std::string enhancer = "none";
+  std::string models;
+  std::string out;
+  bool realtime = false;
+  uint64_t seed = 0;
+  double fps = 0;
+  size_t max_frames = 0;
+  bool no_thread = false;
+  bool quiet = false;
+};
+
+nlohmann::json timing_json(const std::vector<double>& ms) {
+  const Summary s = summarize(ms);
+  return {{"median", s.median}, {"mean", s.mean}, {"p95", s.p95}, {"count", s.count}};
+}
+
+int run(const RunArgs& a) {
+  io::DatasetOptions dopt;
+  dopt.fps = a.fps;
+  dopt.color = io::ColorMode::AsIs;
+  auto dataset = io::open_dataset(a.dataset, dopt);
+
+  io::Settings settings;
+  if (!a.config.empty()) settings = io::Settings::load(a.config);
+  std::optional<io::CameraParams> cam = settings.camera();
+  if (!cam) cam = dataset->camera();
+  if (!cam) {
+    fail("no camera intrinsics: give --config SETTINGS.yaml with Camera.fx/fy/cx/cy (ORB-SLAM2 keys); dataset {} "
+         "carries none",
+         a.dataset);
+  }
+  slam::SlamOptions options = slam::SlamOptions::from(settings);
+  if (!settings.has("Camera.fps") && cam->fps > 0) options.frame_rate_hz = cam->fps;
+  options.seed = a.seed;
+  if (a.no_thread) options.local_mapping_thread = false;
+
+  enhance::EnhancerOptions eopt;
+  eopt.models_dir = a.models;
+  auto enhancer = enhance::make_enhancer(a.enhancer, eopt);
+
+  const fs::path out_dir(a.out);
+  io::ensure_directory(out_dir);
+
+  std::unique_ptr<slam::System> system;
+  geometry::PinholeCamera camera;
+  spdlog::info("dataset {} ({}, {} frames), enhancer {}", dataset->root().string(), io::to_string(dataset->kind()),
+               dataset->size(), enhancer->spec());
+
+  io::Trajectory trajectory;
+  std::vector<io::FrameStateRecord> states;
+  std::vector<double> t_enhance, t_extract, t_track, t_total;
+  size_t n_frames = 0, n_tracked = 0, n_dropped = 0;
+  std::optional<int64_t> first_t_ns, init_t_ns;
+  std::string last_note;
+  Progress progress("run", a.max_frames ? std::min(a.max_frames, dataset->size()) : dataset->size(), !a.quiet);
+  Stopwatch wall;
+  enhance::EnhanceOutput enhanced;
+
+  while (auto frame = dataset->next()) {
+    if (a.max_frames && frame->index >= a.max_frames) break;
+    if (!first_t_ns) first_t_ns = frame->t_ns;
+    if (a.realtime) {
+      // Frames arrive at their timestamps; one that is already older than the next frame's
+      // arrival when the tracker becomes free is dropped, as a robot's camera driver would.
+      const double due_s = static_cast<double>(frame->t_ns - *first_t_ns) * 1e-9;
+      const double now_s = wall.elapsed_s();
+      if (now_s < due_s) std::this_thread::sleep_for(std::chrono::duration<double>(due_s - now_s));
+      const double period_s = 1.0 / (options.frame_rate_hz > 0 ? options.frame_rate_hz : 30.0);
+      if (wall.elapsed_s() > due_s + period_s) {
+        ++n_dropped;
+        continue;
+      }
+    }
+    Stopwatch total;
+    enhancer->apply(frame->image, enhanced);
+    const double enhance_ms = total.elapsed_ms();
+    if (!system) {
+      if (cam->width == 0 || cam->height == 0) cam->width = enhanced.gray.cols, cam->height = enhanced.gray.rows;
+      if (cam->width != enhanced.gray.cols || cam->height != enhanced.gray.rows) {
+        fail("images are {}x{} but the camera is {}x{} (Camera.width/height)", enhanced.gray.cols, enhanced.gray.rows,
+             cam->width, cam->height);
+      }
+      camera = geometry::PinholeCamera(*cam);
+      spdlog::info("{}", io::describe(*cam));
+      spdlog::info("{}", options.describe());
+      system = std::make_unique<slam::System>(camera, options);
+    }
+    const slam::FrameResult r = system->process(enhanced.gray, frame->t_ns, frame->index);
+    t_enhance.push_back(enhance_ms);
+    t_extract.push_back(r.extract_ms);
+    t_track.push_back(r.track_ms);
+    t_total.push_back(total.elapsed_ms());
+    ++n_frames;
+    states.push_back({frame->t_ns, r.outcome.state, r.outcome.map_id});
+    if (r.T_w_c) {
+      trajectory.push_back({frame->t_ns, *r.T_w_c});
+      ++n_tracked;
+      if (!init_t_ns) init_t_ns = frame->t_ns;
+    }
+    if (!r.outcome.note.empty() && r.outcome.note != last_note) {
+      spdlog::debug("frame {}: {}", frame->index, r.outcome.note);
+      last_note = r.outcome.note;
+    }
+    const auto m = system->current_map();
+    progress.update(n_frames, fmt::format("{} | tracked {} | map {}: {} kf, {} pts", io::to_string(r.outcome.state),
+                                          n_tracked, m.map_id, m.keyframes, m.points));
+  }
+  progress.finish();
+  if (n_frames == 0) fail("dataset {} has no frames to run on", a.dataset);
+  system->finish();
+
+  io::write_trajectory(out_dir / "trajectory.txt", trajectory, io::TrajectoryFormat::Tum);
+  io::write_state_log(out_dir / "states.txt", states);
+  io::write_trajectory(out_dir / "keyframes.txt", system->keyframe_trajectory(), io::TrajectoryFormat::Tum);
+
+  const auto m = system->current_map();
+  const auto ms = system->mapping_stats();
+  nlohmann::json j;
+  j["dataset"] = dataset->root().string();
+  j["enhancer"] = enhancer->spec();
+  j["seed"] = a.seed;
+  j["realtime"] = a.realtime;
+  j["frames"] = n_frames;
+  j["frames_dropped"] = n_dropped;
+  j["frames_tracked"] = n_tracked;
+  j["tracked_fraction"] = static_cast<double>(n_tracked) / static_cast<double>(n_frames);
+  j["time_to_initialize_s"] = init_t_ns ? nlohmann::json(static_cast<double>(*init_t_ns - *first_t_ns) * 1e-9)
+                                        : nlohmann::json(nullptr);
+  j["maps"] = system->n_maps();
+  j["keyframes"] = m.keyframes;
+  j["map_points"] = m.points;
+  j["timing_ms"] = {{"enhance", timing_json(t_enhance)},
+                    {"extract", timing_json(t_extract)},
+                    {"track", timing_json(t_track)},
+                    {"total", timing_json(t_total)},
+                    {"local_ba", timing_json(ms.local_ba_ms)}};
+  j["mapping"] = {{"keyframes_processed", ms.keyframes_processed},
+                  {"points_created", ms.points_created},
+                  {"points_culled", ms.points_culled},
+                  {"keyframes_culled", ms.keyframes_culled}};
+  io::write_text_atomic(out_dir / "summary.json", j.dump(2) + "\n");
+
+  const Summary total = summarize(t_total);
+  fmt::print("frames {}, tracked {} ({:.1f}%), maps {}, keyframes {}, map points {}\n", n_frames, n_tracked,
+             100.0 * static_cast<double>(n_tracked) / static_cast<double>(n_frames), system->n_maps(), m.keyframes,
+             m.points);
+  fmt::print("ms per frame (median): enhance {:.2f}, extract {:.2f}, track {:.2f}, total {:.2f}\n",
+             summarize(t_enhance).median, summarize(t_extract).median, summarize(t_track).median, total.median);
+  fmt::print("wrote {}/trajectory.txt, states.txt, keyframes.txt, summary.json\n", out_dir.string());
+  return 0;
+}
+
+RunFn setup(CLI::App& sub) {
+  auto a = std::make_shared<RunArgs>();
+  sub.add_option("--dataset", a->dataset, "Input sequence: tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE or PATH")
+      ->required();
+  sub.add_option("--config", a->config,
+                 "Settings YAML (ORB-SLAM2 keys Camera.*, ORBextractor.*; our DarkSLAM.* keys). Optional when the "
+                 "dataset carries its intrinsics (camera.yaml, sensor.yaml, calib.txt)");
+  sub.add_option("--enhancer", a->enhancer, "Low-light enhancement spec (see `darkslam enhance --list`)")
+      ->capture_default_str();
+  sub.add_option("--models", a->models, "Folder of learned enhancer weights (default: $DARKSLAM_MODELS, ../shared/models)");
+  sub.add_option("--out", a->out, "Output folder: trajectory.txt, states.txt, keyframes.txt, summary.json")->required();
+  sub.add_flag("--realtime", a->realtime,
+               "Pace input to the timestamps and drop frames the tracker cannot keep up with");
+  sub.add_option("--seed", a->seed, "Seed for RANSAC sampling")->capture_default_str();
+  sub.add_option("--fps", a->fps, "Frame rate for image folders (and to override video timestamps)");
+  sub.add_option("--max-frames", a->max_frames, "Stop after this many frames (0: all)")->capture_default_str();
+  sub.add_flag("--no-mapping-thread", a->no_thread,
+               "Run local mapping inline after each keyframe (slower, deterministic for a given seed)");
+  sub.add_flag("-q,--quiet", a->quiet, "No progress line");
+  return [a] { return run(*a); };
+}
+
+Registration reg{"run", "Run monocular SLAM with low-light enhancement on a dataset", setup};
+
+}  // namespace
+}  // namespace darkslam::app

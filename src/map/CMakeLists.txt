@@ -1,0 +1,3 @@
+darkslam_module(map
+  SOURCES map_point.cpp keyframe.cpp map.cpp
+  DEPS darkslam::common darkslam::feature darkslam::geometry)

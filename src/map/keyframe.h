@@ -1,0 +1,86 @@
+// A keyframe: an immutable set of features plus a pose and the map points its keypoints observe,
+// linked to other keyframes by the covisibility graph (weights = shared points) and a spanning
+// tree (Mur-Artal et al. 2015, Sec. III-D).
+//
+// Locking: pose, point associations and graph links are guarded by the owning Map's mutex.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <set>
+#include <vector>
+
+#include "common/types.h"
+#include "feature/frame_features.h"
+#include "map/map_point.h"
+
+namespace darkslam::map {
+
+class KeyFrame {
+ public:
+  KeyFrame(uint64_t id, size_t frame_index, int64_t t_ns, std::shared_ptr<const feature::FrameFeatures> features,
+           const SE3& T_c_w);
+
+  uint64_t id() const { return id_; }
+  size_t frame_index() const { return frame_index_; }
+  int64_t t_ns() const { return t_ns_; }
+  const feature::FrameFeatures& features() const { return *features_; }
+  const std::shared_ptr<const feature::FrameFeatures>& features_ptr() const { return features_; }
+  size_t size() const { return points_.size(); }
+
+  const SE3& T_c_w() const { return T_c_w_; }
+  SE3 T_w_c() const { return T_c_w_.inverse(); }
+  Vec3 centre_w() const { return T_c_w_.inverse().translation(); }
+  void set_pose(const SE3& T_c_w) { T_c_w_ = T_c_w; }
+
+  // Map point of keypoint i (nullptr if none).
+  const MapPointPtr& point(size_t i) const { return points_[i]; }
+  const std::vector<MapPointPtr>& points() const { return points_; }
+  void set_point(size_t i, MapPointPtr p) { points_[i] = std::move(p); }
+  void erase_point(size_t i) { points_[i].reset(); }
+  void erase_point(const MapPoint* p);
+  // Points that are not bad and observed by at least `min_observations` keyframes.
+  int n_tracked_points(int min_observations) const;
+
+  // Covisibility graph.
+  void update_connections();  // recount shared points, link with weight >= 15 (or the best one)
+  void add_connection(KeyFrame* kf, int weight);
+  void erase_connection(KeyFrame* kf);
+  const std::map<KeyFrame*, int>& connections() const { return connections_; }
+  std::vector<KeyFrame*> best_covisibles(size_t n) const;  // by decreasing weight
+  std::vector<KeyFrame*> covisibles_with_weight(int min_weight) const;
+  int weight(KeyFrame* kf) const;
+
+  // Spanning tree.
+  KeyFrame* parent() const { return parent_; }
+  const std::set<KeyFrame*>& children() const { return children_; }
+  void set_parent(KeyFrame* parent);
+
+  bool bad() const { return bad_; }
+  // Removes the keyframe from the graph (children move to its parent) and from its points.
+  // The first keyframe of a map is never removed.
+  void set_bad();
+
+  // Median depth of the observed points (scale normalization at initialization).
+  double median_depth() const;
+
+ private:
+  void sort_connections();
+
+  uint64_t id_;
+  size_t frame_index_;
+  int64_t t_ns_;
+  std::shared_ptr<const feature::FrameFeatures> features_;
+  SE3 T_c_w_;
+  std::vector<MapPointPtr> points_;
+  std::map<KeyFrame*, int> connections_;
+  std::vector<std::pair<int, KeyFrame*>> ordered_;  // by decreasing weight
+  KeyFrame* parent_ = nullptr;
+  std::set<KeyFrame*> children_;
+  bool bad_ = false;
+};
+
+using KeyFramePtr = std::shared_ptr<KeyFrame>;
+
+}  // namespace darkslam::map

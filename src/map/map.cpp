@@ -1,0 +1,20 @@
+#include "map/map.h"
+
+namespace darkslam::map {
+
+void Map::add_keyframe(const KeyFramePtr& kf) { keyframes_[kf->id()] = kf; }
+void Map::add_point(const MapPointPtr& p) { points_[p->id()] = p; }
+void Map::erase_keyframe(const KeyFrame* kf) {
+  const auto it = keyframes_.find(kf->id());
+  if (it == keyframes_.end()) return;
+  retired_keyframes_.push_back(it->second);
+  keyframes_.erase(it);
+}
+void Map::erase_point(const MapPoint* p) { points_.erase(p->id()); }
+
+KeyFramePtr Map::keyframe(uint64_t id) const {
+  const auto it = keyframes_.find(id);
+  return it == keyframes_.end() ? nullptr : it->second;
+}
+
+}  // namespace darkslam::map

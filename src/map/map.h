@@ -1,0 +1,62 @@
+// The map: owner of keyframes and map points.
+//
+// Locking scheme (one lock, see ../shared/DESIGN.md): a single mutex guards every mutable field
+// of the map, its keyframes and its points. Tracking holds it while it reads the local map and
+// while it inserts a keyframe; local mapping holds it while it changes the map, and releases it
+// while Ceres solves (it copies the problem out and writes the result back, skipping entities
+// that became bad meanwhile). Objects are shared_ptr-owned, so a reference kept by a frame stays
+// valid after the map drops the object (it is then marked bad()).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <unordered_map>
+#include <vector>
+
+#include "map/keyframe.h"
+#include "map/map_point.h"
+
+namespace darkslam::map {
+
+class Map {
+ public:
+  explicit Map(int id) : id_(id) {}
+  int id() const { return id_; }
+  std::mutex& mutex() const { return mutex_; }
+
+  uint64_t next_point_id() { return next_point_id_++; }
+  uint64_t next_keyframe_id() { return next_keyframe_id_++; }
+
+  void add_keyframe(const KeyFramePtr& kf);
+  void add_point(const MapPointPtr& p);
+  // The keyframe leaves the map but stays allocated (raw KeyFrame* links elsewhere, e.g. in a
+  // snapshot taken before the lock was released, must stay valid); see retired_keyframes_.
+  void erase_keyframe(const KeyFrame* kf);
+  void erase_point(const MapPoint* p);
+
+  size_t n_keyframes() const { return keyframes_.size(); }
+  size_t n_points() const { return points_.size(); }
+  // Keyframes ordered by id (creation order).
+  const std::map<uint64_t, KeyFramePtr>& keyframes() const { return keyframes_; }
+  const std::unordered_map<uint64_t, MapPointPtr>& points() const { return points_; }
+  KeyFramePtr keyframe(uint64_t id) const;
+
+  // Reference points shown by tracking (those of the last local map).
+  void set_reference_points(std::vector<MapPointPtr> points) { reference_points_ = std::move(points); }
+  const std::vector<MapPointPtr>& reference_points() const { return reference_points_; }
+
+ private:
+  int id_;
+  mutable std::mutex mutex_;
+  std::atomic<uint64_t> next_point_id_{0};
+  std::atomic<uint64_t> next_keyframe_id_{0};
+  std::map<uint64_t, KeyFramePtr> keyframes_;
+  std::unordered_map<uint64_t, MapPointPtr> points_;
+  std::vector<KeyFramePtr> retired_keyframes_;
+  std::vector<MapPointPtr> reference_points_;
+};
+
+}  // namespace darkslam::map

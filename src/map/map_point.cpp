@@ -1,0 +1,92 @@
+#include "map/map_point.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "feature/matcher.h"
+#include "map/keyframe.h"
+
+namespace darkslam::map {
+
+void MapPoint::erase_observation(KeyFrame* kf) {
+  observations_.erase(kf);
+  if (reference_ == kf) reference_ = observations_.empty() ? nullptr : observations_.begin()->first;
+}
+
+void MapPoint::update_descriptor() {
+  std::vector<const uint8_t*> descs;
+  for (const auto& [kf, idx] : observations_) {
+    if (kf->bad()) continue;
+    descs.push_back(kf->features().descriptors.ptr<uint8_t>(static_cast<int>(idx)));
+  }
+  if (descs.empty()) return;
+  const size_t n = descs.size();
+  std::vector<int> dist(n * n, 0);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) dist[i * n + j] = dist[j * n + i] = feature::hamming256(descs[i], descs[j]);
+  int best_median = 1 << 30;
+  size_t best = 0;
+  std::vector<int> row(n);
+  for (size_t i = 0; i < n; ++i) {
+    std::copy(dist.begin() + static_cast<long>(i * n), dist.begin() + static_cast<long>((i + 1) * n), row.begin());
+    std::nth_element(row.begin(), row.begin() + static_cast<long>((n - 1) / 2), row.end());
+    const int med = row[(n - 1) / 2];
+    if (med < best_median) best_median = med, best = i;
+  }
+  std::memcpy(descriptor_.data(), descs[best], 32);
+}
+
+void MapPoint::update_normal_and_depth() {
+  if (observations_.empty()) return;
+  if (!reference_ || !observations_.count(reference_)) reference_ = observations_.begin()->first;
+  Vec3 normal = Vec3::Zero();
+  int n = 0;
+  for (const auto& [kf, idx] : observations_) {
+    const Vec3 dir = p_w_ - kf->centre_w();
+    const double norm = dir.norm();
+    if (norm > 0) normal += dir / norm, ++n;
+  }
+  if (n > 0) normal_ = normal / n;
+  const size_t idx = observations_.at(reference_);
+  const double dist = (p_w_ - reference_->centre_w()).norm();
+  const auto& levels = reference_->features().levels;
+  const int level = reference_->features().keypoints[idx].octave;
+  max_distance_ = dist * levels.scale[static_cast<size_t>(level)];
+  min_distance_ = max_distance_ / levels.scale[static_cast<size_t>(levels.n_levels - 1)];
+}
+
+int MapPoint::predict_level(double distance, double log_scale_factor, int n_levels) const {
+  if (distance <= 0) return 0;
+  const int level = static_cast<int>(std::ceil(std::log(max_distance_ / distance) / log_scale_factor));
+  return std::clamp(level, 0, n_levels - 1);
+}
+
+void MapPoint::set_bad() {
+  bad_ = true;
+  for (const auto& [kf, idx] : observations_) kf->erase_point(idx);
+  observations_.clear();
+  reference_ = nullptr;
+}
+
+void MapPoint::replace_with(const std::shared_ptr<MapPoint>& other) {
+  if (!other || other.get() == this) return;
+  auto observations = observations_;
+  observations_.clear();
+  bad_ = true;
+  replaced_by_ = other;
+  for (const auto& [kf, idx] : observations) {
+    if (!other->is_in(kf)) {
+      kf->set_point(idx, other);
+      other->add_observation(kf, idx);
+    } else {
+      kf->erase_point(idx);  // the keyframe sees `other` through another keypoint already
+    }
+  }
+  other->increase_found(n_found_);
+  other->increase_visible(n_visible_);
+  other->update_descriptor();
+}
+
+}  // namespace darkslam::map

@@ -1,0 +1,67 @@
+#include "slam/map_search.h"
+
+#include <cmath>
+
+namespace darkslam::slam {
+
+std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const SE3& T_c_w,
+                                               const feature::FrameFeatures& f,
+                                               const geometry::PinholeCamera& camera, double min_view_cos) {
+  const Vec3 p_c = T_c_w * point.position();
+  if (p_c.z() <= 0) return std::nullopt;
+  PointPrediction pred;
+  pred.px = camera.project_undistorted(p_c);
+  if (!f.bounds.contains(pred.px)) return std::nullopt;
+  const Vec3 centre = T_c_w.inverse().translation();
+  const Vec3 ray = point.position() - centre;
+  pred.distance = ray.norm();
+  if (pred.distance < point.min_distance() || pred.distance > point.max_distance()) return std::nullopt;
+  pred.view_cos = ray.dot(point.normal()) / pred.distance;
+  if (pred.view_cos < min_view_cos) return std::nullopt;
+  pred.level = point.predict_level(pred.distance, std::log(f.levels.scale_factor), f.levels.n_levels);
+  return pred;
+}
+
+int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
+                const geometry::PinholeCamera& camera, double radius) {
+  const feature::FrameFeatures& f = kf.features();
+  const SE3 T_c_w = kf.T_c_w();
+  int fused = 0;
+  std::vector<int> candidates;
+  for (const auto& p : points) {
+    if (!p || p->bad() || p->is_in(&kf)) continue;
+    const auto pred = predict_in_view(*p, T_c_w, f, camera, 0.5);
+    if (!pred) continue;
+    const double r = radius * f.levels.scale[static_cast<size_t>(pred->level)];
+    f.features_in_area(pred->px.x(), pred->px.y(), r, std::max(0, pred->level - 1), pred->level, candidates);
+    int best = -1, best_dist = 256;
+    for (int idx : candidates) {
+      const int level = f.level(idx);
+      const double e2 = (f.undistorted_px[static_cast<size_t>(idx)] - pred->px).squaredNorm() *
+                        f.levels.inv_sigma2[static_cast<size_t>(level)];
+      if (e2 > 5.991) continue;
+      const int d = feature::hamming256(p->descriptor().data(), f.descriptor(idx));
+      if (d < best_dist) best_dist = d, best = idx;
+    }
+    if (best < 0 || best_dist > feature::TH_LOW) continue;
+    const map::MapPointPtr existing = kf.point(static_cast<size_t>(best));
+    if (existing && !existing->bad()) {
+      if (existing.get() == p.get()) continue;
+      // Keep the better-observed point; the other one's observations move onto it.
+      if (existing->n_observations() >= p->n_observations()) {
+        p->replace_with(existing);
+        map.erase_point(p.get());
+      } else {
+        existing->replace_with(p);
+        map.erase_point(existing.get());
+      }
+    } else {
+      p->add_observation(&kf, static_cast<size_t>(best));
+      kf.set_point(static_cast<size_t>(best), p);
+    }
+    ++fused;
+  }
+  return fused;
+}
+
+}  // namespace darkslam::slam

@@ -1,0 +1,40 @@
+// Map-aware searches shared by tracking and local mapping: where a map point should appear in
+// a camera (ORB-SLAM2's isInFrustum), projection queries for the feature matchers, and point
+// fusion (ORBmatcher::Fuse). The caller holds the map mutex.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "feature/frame_features.h"
+#include "feature/matcher.h"
+#include "geometry/camera.h"
+#include "map/map.h"
+
+namespace darkslam::slam {
+
+struct PointPrediction {
+  Vec2 px;            // undistorted pixel
+  int level = 0;      // predicted pyramid level
+  double view_cos = 1.0;
+  double distance = 0.0;
+};
+
+// nullopt when the point is behind the camera, outside the undistorted image, outside its
+// scale-invariance distance range or seen at more than acos(min_view_cos) from its mean
+// viewing direction.
+std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const SE3& T_c_w,
+                                               const feature::FrameFeatures& features,
+                                               const geometry::PinholeCamera& camera, double min_view_cos = 0.5);
+
+// ORB-SLAM2's window factor for local-map search: 2.5 when seen almost head-on, 4 otherwise.
+inline double view_radius_factor(double view_cos) { return view_cos > 0.998 ? 2.5 : 4.0; }
+
+// Projects `points` into `kf`; for each, the best keypoint within radius * scale(level) px at
+// the predicted level (or the one below), descriptor distance <= TH_LOW and reprojection
+// chi-square below 5.991 sigma^2 either gets the point (new observation) or, if it already
+// has a point, the two are merged into the one with more observations. Returns merges+adds.
+int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
+                const geometry::PinholeCamera& camera, double radius = 3.0);
+
+}  // namespace darkslam::slam

@@ -1,0 +1,42 @@
+#include "slam/options.h"
+
+#include <fmt/format.h>
+
+#include "common/error.h"
+
+namespace darkslam::slam {
+
+SlamOptions SlamOptions::from(const io::Settings& s) {
+  SlamOptions o;
+  o.extractor = feature::OrbExtractorOptions::from(s);
+  o.frame_rate_hz = s.number_or("Camera.fps", o.frame_rate_hz);
+  if (!(o.frame_rate_hz > 0)) o.frame_rate_hz = 30.0;
+  o.init_features_factor = s.integer_or("DarkSLAM.init.featuresFactor", o.init_features_factor);
+  o.init_min_keypoints = s.integer_or("DarkSLAM.init.minKeypoints", o.init_min_keypoints);
+  o.init_search_window = s.integer_or("DarkSLAM.init.searchWindow", o.init_search_window);
+  o.init_max_frames = s.integer_or("DarkSLAM.init.maxFrames", o.init_max_frames);
+  o.init_min_map_points = s.integer_or("DarkSLAM.init.minMapPoints", o.init_min_map_points);
+  o.two_view.min_parallax_deg = s.number_or("DarkSLAM.init.minParallaxDeg", o.two_view.min_parallax_deg);
+  o.two_view.min_triangulated = s.integer_or("DarkSLAM.init.minTriangulated", o.two_view.min_triangulated);
+  o.two_view.ransac_iterations = s.integer_or("DarkSLAM.init.ransacIterations", o.two_view.ransac_iterations);
+  o.min_inliers_tracking = s.integer_or("DarkSLAM.tracking.minInliers", o.min_inliers_tracking);
+  o.keyframe_ref_ratio = s.number_or("DarkSLAM.keyframe.refRatio", o.keyframe_ref_ratio);
+  o.lost_seconds_before_new_map = s.number_or("DarkSLAM.tracking.lostSecondsBeforeNewMap", o.lost_seconds_before_new_map);
+  o.local_ba_iterations = s.integer_or("DarkSLAM.mapping.baIterations", o.local_ba_iterations);
+  if (o.init_features_factor < 1) throw Error("DarkSLAM.init.featuresFactor must be at least 1");
+  if (o.init_max_frames < 1) throw Error("DarkSLAM.init.maxFrames must be at least 1");
+  if (o.keyframe_ref_ratio <= 0 || o.keyframe_ref_ratio > 1) throw Error("DarkSLAM.keyframe.refRatio must be in (0, 1]");
+  if (o.two_view.ransac_iterations < 1) throw Error("DarkSLAM.init.ransacIterations must be at least 1");
+  return o;
+}
+
+std::string SlamOptions::describe() const {
+  return fmt::format(
+      "{}\ninit: {}x features, min parallax {} deg, min triangulated {}, window {} px, ref frame kept {} frames\n"
+      "tracking: min inliers {}, keyframe ref ratio {}, {} Hz; mapping: BA {} iterations, {} covisibles; seed {}",
+      extractor.describe(), init_features_factor, two_view.min_parallax_deg, two_view.min_triangulated,
+      init_search_window, init_max_frames, min_inliers_tracking, keyframe_ref_ratio, frame_rate_hz,
+      local_ba_iterations, covisible_for_triangulation, seed);
+}
+
+}  // namespace darkslam::slam

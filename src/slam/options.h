@@ -1,0 +1,41 @@
+// Every tunable of the SLAM core with its default, read from the settings file (ORB-SLAM2 keys
+// plus our own "DarkSLAM.*" keys) and echoed at start-up.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "feature/orb_extractor.h"
+#include "geometry/two_view.h"
+#include "io/settings.h"
+
+namespace darkslam::slam {
+
+struct SlamOptions {
+  feature::OrbExtractorOptions extractor;  // ORBextractor.*
+  // Initialization uses twice the features, as ORB-SLAM2's monocular mode does.
+  int init_features_factor = 2;
+  geometry::TwoViewOptions two_view;
+  int init_min_keypoints = 100;      // a frame with fewer cannot start initialization
+  int init_search_window = 100;      // px, matching the reference frame to the current one
+  int init_max_frames = 30;          // a reference older than this is replaced (too much motion)
+  int init_min_map_points = 100;     // after the initial BA, else start again
+  double frame_rate_hz = 30.0;       // Camera.fps; keyframe spacing in frames
+
+  int min_inliers_tracking = 30;     // local-map tracking succeeds with at least this many
+  int min_inliers_motion = 10;       // motion-model / reference tracking before the local map
+  double keyframe_ref_ratio = 0.9;   // new keyframe when tracking fewer than this of the ref's points
+  double lost_seconds_before_new_map = 5.0;  // a lost tracker relocalizes this long, then starts a new map
+
+  int local_ba_iterations = 5;       // first pass (then 10 without outliers)
+  int covisible_for_triangulation = 20;
+  bool local_mapping_thread = true;  // false: mapping runs inline (deterministic, for tests)
+
+  uint64_t seed = 0;                 // RANSAC sampling
+
+  // Throws darkslam::Error (file:line via Settings) for invalid values.
+  static SlamOptions from(const io::Settings& settings);
+  std::string describe() const;
+};
+
+}  // namespace darkslam::slam

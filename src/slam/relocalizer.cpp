@@ -1,0 +1,164 @@
+#include "slam/relocalizer.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <set>
+
+#include "feature/matcher.h"
+#include "optimize/pose_optimizer.h"
+
+namespace darkslam::slam {
+
+namespace {
+
+constexpr int kMinCandidateMatches = 15;
+constexpr int kMaxCandidates = 5;
+constexpr int kMinInliers = 50;
+
+int optimize(Frame& frame, const geometry::PinholeCamera& camera) {
+  std::vector<optimize::PoseObservation> obs;
+  std::vector<size_t> index;
+  const auto& f = *frame.features;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const auto& p = frame.points[i];
+    if (!p || p->bad()) continue;
+    obs.push_back({p->position(), f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
+    index.push_back(i);
+  }
+  SE3 T = *frame.T_c_w;
+  const auto r = optimize::optimize_pose(T, obs, {camera.fx(), camera.fy(), camera.cx(), camera.cy()});
+  frame.T_c_w = T;
+  for (size_t k = 0; k < index.size(); ++k) {
+    if (r.outlier[k]) frame.points[index[k]].reset();
+  }
+  return r.n_inliers;
+}
+
+// More matches by projecting the candidate's points with the estimated pose.
+int guided_search(Frame& frame, const map::KeyFrame& kf, const geometry::PinholeCamera& camera, double radius,
+                  int max_distance) {
+  std::set<const map::MapPoint*> have;
+  std::vector<uint8_t> taken(frame.size(), 0);
+  for (size_t i = 0; i < frame.size(); ++i) {
+    if (frame.points[i]) have.insert(frame.points[i].get()), taken[i] = 1;
+  }
+  std::vector<feature::ProjectionQuery> queries;
+  std::vector<map::MapPointPtr> pts;
+  for (size_t i = 0; i < kf.size(); ++i) {
+    const auto& p = kf.point(i);
+    if (!p || p->bad() || have.count(p.get())) continue;
+    const Vec3 p_c = *frame.T_c_w * p->position();
+    if (p_c.z() <= 0) continue;
+    const Vec2 px = camera.project_undistorted(p_c);
+    if (!frame.features->bounds.contains(px)) continue;
+    const double dist = (p->position() - frame.centre_w()).norm();
+    feature::ProjectionQuery q;
+    q.px = px;
+    q.level = p->predict_level(dist, std::log(frame.features->levels.scale_factor), frame.features->levels.n_levels);
+    q.descriptor = p->descriptor().data();
+    q.angle_deg = kf.features().angle(static_cast<int>(i));
+    queries.push_back(q);
+    pts.push_back(p);
+  }
+  feature::ProjectionSearchOptions so;
+  so.radius = radius;
+  so.levels_below = 1;
+  so.levels_above = 1;
+  so.max_distance = max_distance;
+  so.nn_ratio = 0.9;
+  so.check_orientation = true;
+  const auto m = feature::search_by_projection(queries, *frame.features, so, taken);
+  int n = 0;
+  for (size_t k = 0; k < m.size(); ++k)
+    if (m[k] >= 0) frame.points[static_cast<size_t>(m[k])] = pts[k], ++n;
+  return n;
+}
+
+}  // namespace
+
+RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::PinholeCamera& camera,
+                                const SlamOptions& options) {
+  RelocalizationResult res;
+  // Score keyframes by descriptor matches to their map points.
+  struct Candidate {
+    map::KeyFramePtr kf;
+    std::vector<feature::Match> matches;
+  };
+  std::vector<Candidate> candidates;
+  feature::FeatureGroups g2;
+  for (size_t i = 0; i < frame.size(); ++i) g2[0].push_back(static_cast<int>(i));
+  feature::GroupMatchOptions go;
+  go.nn_ratio = 0.75;
+  for (const auto& [id, kf] : map.keyframes()) {
+    if (kf->bad()) continue;
+    feature::FeatureGroups g1;
+    std::vector<uint8_t> usable(kf->size(), 0);
+    for (size_t i = 0; i < kf->size(); ++i) {
+      if (kf->point(i) && !kf->point(i)->bad()) usable[i] = 1, g1[0].push_back(static_cast<int>(i));
+    }
+    if (g1.empty()) continue;
+    auto m = feature::match_by_groups(kf->features(), g1, *frame.features, g2, go, &usable, nullptr);
+    if (static_cast<int>(m.size()) >= kMinCandidateMatches) candidates.push_back({kf, std::move(m)});
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const auto& a, const auto& b) { return a.matches.size() > b.matches.size(); });
+  if (candidates.size() > kMaxCandidates) candidates.resize(kMaxCandidates);
+  if (candidates.empty()) {
+    res.note = "relocalization: no keyframe shares enough matches";
+    return res;
+  }
+  cv::Mat K;
+  cv::eigen2cv(camera.K(), K);
+  for (const auto& c : candidates) {
+    std::vector<cv::Point3f> obj;
+    std::vector<cv::Point2f> img;
+    std::vector<std::pair<size_t, map::MapPointPtr>> pairs;
+    for (const auto& m : c.matches) {
+      const auto& p = c.kf->point(static_cast<size_t>(m.i1));
+      const Vec3& X = p->position();
+      const Vec2& x = frame.features->undistorted_px[static_cast<size_t>(m.i2)];
+      obj.emplace_back(static_cast<float>(X.x()), static_cast<float>(X.y()), static_cast<float>(X.z()));
+      img.emplace_back(static_cast<float>(x.x()), static_cast<float>(x.y()));
+      pairs.emplace_back(static_cast<size_t>(m.i2), p);
+    }
+    cv::Mat rvec, tvec;
+    std::vector<int> inliers;
+    cv::setRNGSeed(static_cast<int>(options.seed));
+    const bool found = cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, 300, 4.0f, 0.99, inliers,
+                                          cv::SOLVEPNP_EPNP);
+    if (!found || inliers.size() < 10) continue;
+    cv::Mat Rcv;
+    cv::Rodrigues(rvec, Rcv);
+    Mat33 R;
+    Vec3 t;
+    cv::cv2eigen(Rcv, R);
+    cv::cv2eigen(tvec, t);
+    frame.clear_matches();
+    frame.T_c_w = SE3(R, t);
+    for (int k : inliers) frame.points[pairs[static_cast<size_t>(k)].first] = pairs[static_cast<size_t>(k)].second;
+    int n = optimize(frame, camera);
+    if (n < 10) continue;
+    if (n < kMinInliers) {
+      if (n + guided_search(frame, *c.kf, camera, 10, 100) >= kMinInliers) n = optimize(frame, camera);
+      if (n > 30 && n < kMinInliers) {
+        if (n + guided_search(frame, *c.kf, camera, 3, 64) >= kMinInliers) n = optimize(frame, camera);
+      }
+    }
+    if (n >= kMinInliers) {
+      res.ok = true;
+      res.keyframe = c.kf;
+      res.inliers = n;
+      res.note = fmt::format("relocalized against keyframe {} with {} inliers", c.kf->id(), n);
+      std::fill(frame.outlier.begin(), frame.outlier.end(), false);
+      return res;
+    }
+  }
+  frame.clear_matches();
+  res.note = fmt::format("relocalization failed ({} candidates)", candidates.size());
+  return res;
+}
+
+}  // namespace darkslam::slam

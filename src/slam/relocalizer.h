@@ -1,0 +1,29 @@
+// Relocalization after tracking is lost (Mur-Artal et al. 2015, Sec. V-B): candidate keyframes,
+// descriptor matches with their map points, PnP RANSAC, pose optimization and a guided search
+// for more matches; accepted with >= 50 inliers. The pose continues the same map.
+//
+// Candidates are the keyframes with the most descriptor matches; a bag-of-words keyframe
+// database will pick them faster once the vocabulary exists (place-recognition work).
+#pragma once
+
+#include <string>
+
+#include "geometry/camera.h"
+#include "map/map.h"
+#include "slam/frame.h"
+#include "slam/options.h"
+
+namespace darkslam::slam {
+
+struct RelocalizationResult {
+  bool ok = false;
+  map::KeyFramePtr keyframe;  // the candidate that worked
+  int inliers = 0;
+  std::string note;
+};
+
+// The caller holds the map mutex. On success frame.T_c_w and frame.points are set.
+RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::PinholeCamera& camera,
+                                const SlamOptions& options);
+
+}  // namespace darkslam::slam

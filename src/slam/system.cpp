@@ -1,0 +1,73 @@
+#include "slam/system.h"
+
+#include <algorithm>
+
+#include "common/error.h"
+#include "common/timer.h"
+
+namespace darkslam::slam {
+
+namespace {
+feature::OrbExtractorOptions init_options(const SlamOptions& o) {
+  feature::OrbExtractorOptions e = o.extractor;
+  e.n_features *= o.init_features_factor;
+  return e;
+}
+}  // namespace
+
+System::System(const geometry::PinholeCamera& camera, const SlamOptions& options)
+    : camera_(camera), options_(options), extractor_(options_.extractor), init_extractor_(init_options(options_)) {
+  mapping_ = std::make_unique<LocalMapping>(options_, camera_);
+  tracking_ = std::make_unique<Tracking>(options_, camera_, *mapping_);
+  mapping_->start();
+}
+
+System::~System() { finish(); }
+
+FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index) {
+  if (gray.type() != CV_8UC1) fail("SLAM input must be 8-bit gray (frame {})", index);
+  if (gray.cols != camera_.width() || gray.rows != camera_.height()) {
+    fail("frame {} is {}x{}, the camera is {}x{}", index, gray.cols, gray.rows, camera_.width(), camera_.height());
+  }
+  FrameResult r;
+  Stopwatch clock;
+  feature::OrbExtractor& ex = tracking_->initializing() ? init_extractor_ : extractor_;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  ex.extract(gray, keypoints, descriptors);
+  auto features = std::make_shared<feature::FrameFeatures>(
+      feature::FrameFeatures::build(std::move(keypoints), std::move(descriptors), ex.levels(), camera_));
+  r.n_keypoints = features->size();
+  r.extract_ms = clock.elapsed_ms();
+  clock.restart();
+  r.outcome = tracking_->track(Frame(index, t_ns, std::move(features)));
+  if (r.outcome.state == io::TrackingState::Ok && r.outcome.T_c_w) r.T_w_c = r.outcome.T_c_w->inverse();
+  r.track_ms = clock.elapsed_ms();
+  return r;
+}
+
+void System::finish() {
+  if (finished_) return;
+  finished_ = true;
+  mapping_->wait_idle();
+  mapping_->stop();
+}
+
+io::Trajectory System::keyframe_trajectory() const {
+  const auto& m = tracking_->map();
+  io::Trajectory t;
+  std::lock_guard lock(m->mutex());
+  for (const auto& [id, kf] : m->keyframes()) {
+    if (!kf->bad()) t.push_back({kf->t_ns(), kf->T_w_c()});
+  }
+  std::sort(t.begin(), t.end(), [](const auto& a, const auto& b) { return a.t_ns < b.t_ns; });
+  return t;
+}
+
+MapSummary System::current_map() const {
+  const auto& m = tracking_->map();
+  std::lock_guard lock(m->mutex());
+  return {m->id(), m->n_keyframes(), m->n_points()};
+}
+
+}  // namespace darkslam::slam

@@ -1,0 +1,63 @@
+// The SLAM system façade: ORB extraction, tracking (caller's thread) and local mapping (its own
+// thread). Enhancement happens before, in the caller (see apps/darkslam/cmd_run.cpp), so each
+// stage is timed on its own.
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include <opencv2/core/mat.hpp>
+
+#include "feature/orb_extractor.h"
+#include "geometry/camera.h"
+#include "io/trajectory.h"
+#include "slam/local_mapping.h"
+#include "slam/options.h"
+#include "slam/tracking.h"
+
+namespace darkslam::slam {
+
+struct FrameResult {
+  TrackOutcome outcome;
+  std::optional<SE3> T_w_c;  // when outcome.state is OK
+  size_t n_keypoints = 0;
+  double extract_ms = 0;
+  double track_ms = 0;
+};
+
+struct MapSummary {
+  int map_id = -1;
+  size_t keyframes = 0;
+  size_t points = 0;
+};
+
+class System {
+ public:
+  System(const geometry::PinholeCamera& camera, const SlamOptions& options);
+  ~System();
+  System(const System&) = delete;
+  System& operator=(const System&) = delete;
+
+  // One 8-bit gray frame (already enhanced). Frames must come in increasing time.
+  FrameResult process(const cv::Mat& gray, int64_t t_ns, size_t index);
+  // Lets local mapping finish its queue and stops it.
+  void finish();
+
+  // Keyframe poses T_w_c of the current map, in time order.
+  io::Trajectory keyframe_trajectory() const;
+  MapSummary current_map() const;
+  size_t n_maps() const { return tracking_->maps().size(); }
+  MappingStats mapping_stats() const { return mapping_->stats(); }
+  std::optional<size_t> first_initialized_frame() const { return tracking_->first_initialized_frame(); }
+
+ private:
+  geometry::PinholeCamera camera_;
+  SlamOptions options_;
+  feature::OrbExtractor extractor_;
+  feature::OrbExtractor init_extractor_;
+  std::unique_ptr<LocalMapping> mapping_;
+  std::unique_ptr<Tracking> tracking_;
+  bool finished_ = false;
+};
+
+}  // namespace darkslam::slam

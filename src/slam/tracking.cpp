@@ -1,0 +1,451 @@
+#include "slam/tracking.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <map>
+#include <set>
+
+#include "feature/matcher.h"
+#include "optimize/bundle_adjuster.h"
+#include "optimize/pose_optimizer.h"
+#include "slam/map_search.h"
+#include "slam/relocalizer.h"
+
+namespace darkslam::slam {
+
+namespace {
+optimize::PinholeIntrinsics intrinsics(const geometry::PinholeCamera& c) { return {c.fx(), c.fy(), c.cx(), c.cy()}; }
+}  // namespace
+
+Tracking::Tracking(const SlamOptions& options, const geometry::PinholeCamera& camera, LocalMapping& mapping)
+    : options_(options), camera_(camera), mapping_(mapping), initializer_(options, camera) {
+  start_new_map("start");
+}
+
+void Tracking::start_new_map(const std::string& why) {
+  const int id = static_cast<int>(maps_.size());
+  if (map_ && map_->n_keyframes() == 0) {
+    // Nothing was built in the current map: reuse it rather than count an empty map.
+  } else {
+    map_ = std::make_shared<map::Map>(id);
+    maps_.push_back(map_);
+  }
+  mapping_.set_map(map_);
+  initializer_.reset();
+  state_ = io::TrackingState::NotInitialized;
+  velocity_.reset();
+  reference_kf_.reset();
+  last_kf_.reset();
+  local_kfs_.clear();
+  local_points_.clear();
+  last_frame_ = Frame();
+  lost_frames_ = 0;
+  if (why != "start") spdlog::info("tracking: new map {} ({})", map_->id(), why);
+}
+
+TrackOutcome Tracking::track(Frame frame) {
+  TrackOutcome out;
+  if (state_ == io::TrackingState::Lost) {
+    RelocalizationResult reloc;
+    {
+      std::lock_guard lock(map_->mutex());
+      if (map_->n_keyframes() > 5) reloc = relocalize(frame, *map_, camera_, options_);
+    }
+    if (reloc.ok) {
+      state_ = io::TrackingState::Ok;
+      reference_kf_ = reloc.keyframe;
+      last_reloc_frame_ = frame.index;
+      velocity_.reset();
+      out.note = reloc.note;
+      spdlog::debug("frame {}: {}", frame.index, reloc.note);
+    } else {
+      ++lost_frames_;
+      const double lost_s = lost_frames_ / options_.frame_rate_hz;
+      const bool small_map = map_->n_keyframes() <= 5;
+      if (small_map || lost_s > options_.lost_seconds_before_new_map) {
+        start_new_map(small_map ? "lost with a map of 5 keyframes or fewer"
+                                : fmt::format("no relocalization for {:.1f} s", lost_s));
+      } else {
+        out.state = state_;
+        out.map_id = map_->id();
+        out.note = reloc.note.empty() ? "lost" : reloc.note;
+        return out;
+      }
+    }
+  }
+  if (state_ == io::TrackingState::NotInitialized) {
+    initialize(frame, out);
+    out.map_id = map_->id();
+    return out;
+  }
+  const bool relocalized_now = last_reloc_frame_ && *last_reloc_frame_ == frame.index;
+
+  bool ok = relocalized_now;
+  if (!ok) {
+    std::lock_guard lock(map_->mutex());
+    frame.reference_keyframe = reference_kf_;
+    if (velocity_) ok = track_with_motion_model(frame);
+    if (!ok) ok = track_reference_keyframe(frame);
+  }
+  int inliers = 0;
+  if (ok) ok = track_local_map(frame, inliers);
+  out.map_id = map_->id();
+  out.inliers = inliers;
+  if (!ok) {
+    state_ = io::TrackingState::Lost;
+    lost_frames_ = 0;
+    velocity_.reset();
+    out.state = state_;
+    out.note = fmt::format("lost: {} inliers (need {})", inliers, options_.min_inliers_tracking);
+    return out;
+  }
+  if (last_frame_.T_c_w && last_frame_.index + 1 == frame.index) {
+    velocity_ = *frame.T_c_w * last_frame_.T_c_w->inverse();
+  } else {
+    velocity_.reset();  // after relocalization or dropped frames: no reliable velocity
+  }
+  if (need_new_keyframe(frame, inliers)) {
+    create_keyframe(frame);
+    out.new_keyframe = true;
+  }
+  // Outliers do not travel to the next frame's motion-model search.
+  for (size_t i = 0; i < frame.size(); ++i)
+    if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
+  out.state = state_;
+  out.T_c_w = frame.T_c_w;
+  last_frame_ = std::move(frame);
+  return out;
+}
+
+bool Tracking::initialize(Frame& frame, TrackOutcome& out) {
+  InitializationResult init = initializer_.process(frame);
+  out.state = io::TrackingState::NotInitialized;
+  out.note = init.status;
+  if (!init.ok) return false;
+  std::string why;
+  if (!create_initial_map(frame, init, why)) {
+    out.note = init.status + "; rejected: " + why;
+    return false;
+  }
+  out.state = io::TrackingState::Ok;
+  out.T_c_w = frame.T_c_w;
+  out.new_keyframe = true;
+  if (!first_init_frame_) first_init_frame_ = frame.index;
+  last_frame_ = std::move(frame);
+  return true;
+}
+
+bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init, std::string& why) {
+  const Frame& ref = init.reference;
+  auto kf0 = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), ref.index, ref.t_ns, ref.features, SE3());
+  auto kf1 = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), frame.index, frame.t_ns, frame.features,
+                                             init.two_view.T_c2_c1);
+  std::vector<map::MapPointPtr> points;
+  {
+    std::lock_guard lock(map_->mutex());
+    for (size_t k = 0; k < init.pairs.size(); ++k) {
+      if (!init.two_view.triangulated[k]) continue;
+      const auto [i1, i2] = init.pairs[k];
+      auto p = std::make_shared<map::MapPoint>(map_->next_point_id(), init.two_view.points_c1[k], kf1->id());
+      p->add_observation(kf0.get(), static_cast<size_t>(i1));
+      p->add_observation(kf1.get(), static_cast<size_t>(i2));
+      kf0->set_point(static_cast<size_t>(i1), p);
+      kf1->set_point(static_cast<size_t>(i2), p);
+      p->update_descriptor();
+      p->update_normal_and_depth();
+      points.push_back(p);
+    }
+    kf0->update_connections();
+    kf1->update_connections();
+  }
+  // Full BA of the two views (kf0 fixed), then scale so the median depth is 1.
+  std::vector<optimize::BAKeyframe> kfs = {{kf0->T_c_w(), true}, {kf1->T_c_w(), false}};
+  std::vector<optimize::BAPoint> pts;
+  std::vector<optimize::BAObservation> obs;
+  for (size_t j = 0; j < points.size(); ++j) {
+    pts.push_back({points[j]->position()});
+    size_t k = 0;
+    for (const map::KeyFramePtr& kf : {kf0, kf1}) {
+      const size_t idx = points[j]->observations().at(kf.get());
+      const auto& f = kf->features();
+      obs.push_back({k++, j, f.undistorted_px[idx], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(idx)))]});
+    }
+  }
+  optimize::BAOptions bo;
+  bo.iterations_first = 20;
+  bo.second_pass = false;
+  const auto ba = optimize::bundle_adjust(kfs, pts, obs, intrinsics(camera_), bo);
+  spdlog::debug("initial BA: {} points, rms {:.2f} -> {:.2f} (whitened px), {} outlier observations", points.size(),
+                ba.initial_rms_px, ba.final_rms_px, ba.n_outliers);
+  kf1->set_pose(kfs[1].T_c_w);
+  for (size_t j = 0; j < points.size(); ++j) points[j]->set_position(pts[j].p_w);
+  const double median_depth = kf0->median_depth();
+  const int tracked = kf1->n_tracked_points(1);
+  if (median_depth <= 0 || tracked < options_.init_min_map_points) {
+    why = fmt::format("after bundle adjustment median depth {:.3f}, {} points (need {})", median_depth, tracked,
+                      options_.init_min_map_points);
+    return false;
+  }
+  const double s = 1.0 / median_depth;
+  kf1->set_pose(SE3(kf1->T_c_w().quat(), kf1->T_c_w().translation() * s));
+  {
+    std::lock_guard lock(map_->mutex());
+    for (auto& p : points) {
+      p->set_position(p->position() * s);
+      p->update_normal_and_depth();
+      map_->add_point(p);
+    }
+  }
+  mapping_.insert_keyframe(kf0);
+  mapping_.insert_keyframe(kf1);
+
+  frame.T_c_w = kf1->T_c_w();
+  frame.clear_matches();
+  for (size_t i = 0; i < kf1->size(); ++i) frame.points[i] = kf1->point(i);
+  frame.reference_keyframe = kf1;
+  reference_kf_ = kf1;
+  last_kf_ = kf1;
+  last_kf_frame_ = frame.index;
+  {
+    std::lock_guard lock(map_->mutex());
+    local_kfs_ = {kf0, kf1};
+    local_points_ = points;
+  }
+  state_ = io::TrackingState::Ok;
+  velocity_.reset();
+  return true;
+}
+
+int Tracking::optimize_and_discard(Frame& frame, bool map_locked) {
+  std::vector<optimize::PoseObservation> obs;
+  std::vector<size_t> index;
+  const auto& f = *frame.features;
+  std::unique_lock lock(map_->mutex(), std::defer_lock);
+  if (!map_locked) lock.lock();  // point positions are written by local mapping
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const auto& p = frame.points[i];
+    if (!p || p->bad()) continue;
+    obs.push_back({p->position(), f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
+    index.push_back(i);
+  }
+  if (lock.owns_lock()) lock.unlock();
+  SE3 T = *frame.T_c_w;
+  const auto r = optimize::optimize_pose(T, obs, intrinsics(camera_));
+  frame.T_c_w = T;
+  for (size_t k = 0; k < index.size(); ++k) frame.outlier[index[k]] = r.outlier[k];
+  return r.n_inliers;
+}
+
+bool Tracking::track_with_motion_model(Frame& frame) {
+  frame.T_c_w = *velocity_ * *last_frame_.T_c_w;
+  frame.clear_matches();
+  const auto& lf = *last_frame_.features;
+  std::vector<feature::ProjectionQuery> queries;
+  std::vector<map::MapPointPtr> query_points;
+  for (size_t i = 0; i < last_frame_.size(); ++i) {
+    const auto& p = last_frame_.points[i];
+    if (!p || p->bad() || last_frame_.outlier[i]) continue;
+    const Vec3 p_c = *frame.T_c_w * p->position();
+    if (p_c.z() <= 0) continue;
+    feature::ProjectionQuery q;
+    q.px = camera_.project_undistorted(p_c);
+    q.level = lf.level(static_cast<int>(i));
+    q.descriptor = p->descriptor().data();
+    q.angle_deg = lf.angle(static_cast<int>(i));
+    queries.push_back(q);
+    query_points.push_back(p);
+  }
+  feature::ProjectionSearchOptions so;
+  so.radius = 15;  // ORB-SLAM2's monocular window
+  so.levels_below = 1;
+  so.levels_above = 1;
+  so.nn_ratio = 0.9;
+  so.check_orientation = true;
+  auto assign = [&](const std::vector<int>& m) {
+    int n = 0;
+    for (size_t k = 0; k < m.size(); ++k)
+      if (m[k] >= 0) frame.points[static_cast<size_t>(m[k])] = query_points[k], ++n;
+    return n;
+  };
+  int n = assign(feature::search_by_projection(queries, *frame.features, so));
+  if (n < 20) {
+    frame.clear_matches();
+    so.radius = 30;
+    n = assign(feature::search_by_projection(queries, *frame.features, so));
+  }
+  if (n < 20) {
+    spdlog::debug("frame {}: motion model found {} matches of {} projected points", frame.index, n, queries.size());
+    return false;
+  }
+  const int inliers = optimize_and_discard(frame, true);
+  spdlog::debug("frame {}: motion model {} matches, {} inliers", frame.index, n, inliers);
+  for (size_t i = 0; i < frame.size(); ++i)
+    if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
+  return inliers >= options_.min_inliers_motion;
+}
+
+bool Tracking::track_reference_keyframe(Frame& frame) {
+  if (!reference_kf_ || reference_kf_->bad()) return false;
+  frame.clear_matches();
+  const auto& kf = *reference_kf_;
+  // Without a vocabulary every usable feature is in one group (bag-of-words matching plugs in here).
+  feature::FeatureGroups g1, g2;
+  std::vector<uint8_t> usable1(kf.size(), 0);
+  for (size_t i = 0; i < kf.size(); ++i) {
+    if (kf.point(i) && !kf.point(i)->bad()) usable1[i] = 1, g1[0].push_back(static_cast<int>(i));
+  }
+  for (size_t i = 0; i < frame.size(); ++i) g2[0].push_back(static_cast<int>(i));
+  feature::GroupMatchOptions go;
+  go.nn_ratio = 0.7;
+  const auto matches = feature::match_by_groups(kf.features(), g1, *frame.features, g2, go, &usable1, nullptr);
+  spdlog::debug("frame {}: reference keyframe {} gives {} matches", frame.index, kf.id(), matches.size());
+  if (matches.size() < 15) return false;
+  for (const auto& m : matches) frame.points[static_cast<size_t>(m.i2)] = kf.point(static_cast<size_t>(m.i1));
+  frame.T_c_w = *last_frame_.T_c_w;
+  const int inliers = optimize_and_discard(frame, true);
+  for (size_t i = 0; i < frame.size(); ++i)
+    if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
+  return inliers >= options_.min_inliers_motion;
+}
+
+void Tracking::update_local_map(const Frame& frame) {
+  // Local keyframes: those that see the frame's points, plus their best neighbours, children
+  // and parents (ORB-SLAM2's UpdateLocalKeyFrames), at most 80.
+  std::map<map::KeyFrame*, int> counter;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const auto& p = frame.points[i];
+    if (!p || p->bad()) continue;
+    for (const auto& [kf, idx] : p->observations()) ++counter[kf];
+  }
+  if (counter.empty()) return;
+  std::set<map::KeyFrame*> chosen;
+  std::vector<map::KeyFrame*> order;
+  map::KeyFrame* best = nullptr;
+  int best_n = 0;
+  for (const auto& [kf, n] : counter) {
+    if (kf->bad()) continue;
+    if (n > best_n) best = kf, best_n = n;
+    if (chosen.insert(kf).second) order.push_back(kf);
+  }
+  const size_t first_ring = order.size();
+  for (size_t k = 0; k < first_ring && order.size() < 80; ++k) {
+    for (map::KeyFrame* n : order[k]->best_covisibles(10))
+      if (!n->bad() && chosen.insert(n).second) order.push_back(n);
+    for (map::KeyFrame* c : order[k]->children())
+      if (!c->bad() && chosen.insert(c).second) order.push_back(c);
+    if (map::KeyFrame* p = order[k]->parent(); p && !p->bad() && chosen.insert(p).second) order.push_back(p);
+  }
+  local_kfs_.clear();
+  for (map::KeyFrame* kf : order) {
+    if (auto ptr = map_->keyframe(kf->id())) local_kfs_.push_back(ptr);
+  }
+  if (best) {
+    if (auto ptr = map_->keyframe(best->id())) reference_kf_ = ptr;
+  }
+  local_points_.clear();
+  std::set<const map::MapPoint*> seen;
+  for (const auto& kf : local_kfs_) {
+    for (const auto& p : kf->points())
+      if (p && !p->bad() && seen.insert(p.get()).second) local_points_.push_back(p);
+  }
+}
+
+int Tracking::search_local_points(Frame& frame) {
+  std::vector<uint8_t> taken(frame.size(), 0);
+  std::set<const map::MapPoint*> matched;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    if (frame.points[i]) {
+      taken[i] = 1;
+      matched.insert(frame.points[i].get());
+      frame.points[i]->increase_visible();
+    }
+  }
+  std::vector<feature::ProjectionQuery> queries;
+  std::vector<map::MapPointPtr> query_points;
+  for (const auto& p : local_points_) {
+    if (p->bad() || matched.count(p.get())) continue;
+    const auto pred = predict_in_view(*p, *frame.T_c_w, *frame.features, camera_, 0.5);
+    if (!pred) continue;
+    p->increase_visible();
+    feature::ProjectionQuery q;
+    q.px = pred->px;
+    q.level = pred->level;
+    q.descriptor = p->descriptor().data();
+    q.radius_factor = view_radius_factor(pred->view_cos);
+    queries.push_back(q);
+    query_points.push_back(p);
+  }
+  feature::ProjectionSearchOptions so;
+  // A wider window right after relocalization, whose pose is less certain.
+  so.radius = last_reloc_frame_ && frame.index < *last_reloc_frame_ + 2 ? 3.0 : 1.0;
+  so.levels_below = 1;
+  so.levels_above = 0;
+  so.nn_ratio = 0.8;
+  const auto m = feature::search_by_projection(queries, *frame.features, so, taken);
+  int n = 0;
+  for (size_t k = 0; k < m.size(); ++k)
+    if (m[k] >= 0) frame.points[static_cast<size_t>(m[k])] = query_points[k], ++n;
+  return n;
+}
+
+bool Tracking::track_local_map(Frame& frame, int& inliers) {
+  int found = 0;
+  {
+    std::lock_guard lock(map_->mutex());
+    update_local_map(frame);
+    found = search_local_points(frame);
+  }
+  inliers = optimize_and_discard(frame, false);
+  spdlog::debug("frame {}: local map {} kfs {} points, {} new matches, {} inliers", frame.index, local_kfs_.size(),
+                local_points_.size(), found, inliers);
+  std::lock_guard lock(map_->mutex());
+  inliers = 0;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const auto& p = frame.points[i];
+    if (!p) continue;
+    if (!frame.outlier[i]) {
+      p->increase_found();
+      if (p->n_observations() > 0) ++inliers;
+    }
+  }
+  const bool after_reloc = last_reloc_frame_ && frame.index < *last_reloc_frame_ + static_cast<size_t>(options_.frame_rate_hz);
+  return inliers >= (after_reloc ? 50 : options_.min_inliers_tracking);
+}
+
+bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
+  std::lock_guard lock(map_->mutex());
+  const size_t n_kfs = map_->n_keyframes();
+  const size_t max_frames_reloc = static_cast<size_t>(options_.frame_rate_hz);
+  if (last_reloc_frame_ && frame.index < *last_reloc_frame_ + max_frames_reloc && n_kfs > max_frames_reloc) return false;
+  const int min_obs = n_kfs <= 2 ? 2 : 3;
+  const int ref_matches = reference_kf_ ? reference_kf_->n_tracked_points(min_obs) : 0;
+  const size_t max_frames = static_cast<size_t>(options_.frame_rate_hz);
+  const bool idle = mapping_.accepts_keyframes();
+  const bool c1a = frame.index >= last_kf_frame_ + max_frames;
+  const bool c1b = idle;  // min frames 0
+  const bool c2 = inliers < options_.keyframe_ref_ratio * ref_matches && inliers > 15;
+  if ((c1a || c1b) && c2) {
+    if (idle) return true;
+    mapping_.interrupt_ba();
+  }
+  return false;
+}
+
+void Tracking::create_keyframe(Frame& frame) {
+  map::KeyFramePtr kf;
+  {
+    std::lock_guard lock(map_->mutex());
+    kf = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), frame.index, frame.t_ns, frame.features, *frame.T_c_w);
+    for (size_t i = 0; i < frame.size(); ++i)
+      if (frame.points[i] && !frame.outlier[i] && !frame.points[i]->bad()) kf->set_point(i, frame.points[i]);
+  }
+  reference_kf_ = kf;
+  frame.reference_keyframe = kf;
+  last_kf_ = kf;
+  last_kf_frame_ = frame.index;
+  mapping_.insert_keyframe(kf);
+}
+
+}  // namespace darkslam::slam

@@ -1,0 +1,77 @@
+// Tracking (Mur-Artal et al. 2015, Sec. V), in the caller's thread: initialization, then per
+// frame a motion-model or reference-keyframe pose, local-map tracking with pose-only
+// optimization, and the keyframe decision. States NOT_INITIALIZED / OK / LOST; a lost tracker
+// relocalizes in the same map, and starts a new map when that fails for too long.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/camera.h"
+#include "io/state_log.h"
+#include "map/map.h"
+#include "slam/frame.h"
+#include "slam/initializer.h"
+#include "slam/local_mapping.h"
+#include "slam/options.h"
+
+namespace darkslam::slam {
+
+struct TrackOutcome {
+  io::TrackingState state = io::TrackingState::NotInitialized;
+  std::optional<SE3> T_c_w;
+  int map_id = -1;
+  int inliers = 0;
+  bool new_keyframe = false;
+  std::string note;  // initialization progress, loss reason, new map
+};
+
+class Tracking {
+ public:
+  Tracking(const SlamOptions& options, const geometry::PinholeCamera& camera, LocalMapping& mapping);
+
+  // True while the next frame should be extracted with the initialization extractor.
+  bool initializing() const { return state_ == io::TrackingState::NotInitialized; }
+  TrackOutcome track(Frame frame);
+
+  const std::shared_ptr<map::Map>& map() const { return map_; }
+  const std::vector<std::shared_ptr<map::Map>>& maps() const { return maps_; }
+  // Frame index at which the current map was initialized (for "time to initialize").
+  std::optional<size_t> first_initialized_frame() const { return first_init_frame_; }
+
+ private:
+  bool initialize(Frame& frame, TrackOutcome& out);
+  bool create_initial_map(Frame& frame, const InitializationResult& init, std::string& why);
+  bool track_with_motion_model(Frame& frame);
+  bool track_reference_keyframe(Frame& frame);
+  bool track_local_map(Frame& frame, int& inliers);
+  void update_local_map(const Frame& frame);
+  int search_local_points(Frame& frame);
+  int optimize_and_discard(Frame& frame, bool map_locked);
+  bool need_new_keyframe(const Frame& frame, int inliers) const;
+  void create_keyframe(Frame& frame);
+  void start_new_map(const std::string& why);
+
+  const SlamOptions& options_;
+  const geometry::PinholeCamera& camera_;
+  LocalMapping& mapping_;
+  Initializer initializer_;
+
+  io::TrackingState state_ = io::TrackingState::NotInitialized;
+  std::vector<std::shared_ptr<map::Map>> maps_;
+  std::shared_ptr<map::Map> map_;
+  Frame last_frame_;
+  std::optional<SE3> velocity_;  // T_cur_last of the last two tracked frames
+  map::KeyFramePtr reference_kf_;
+  map::KeyFramePtr last_kf_;
+  size_t last_kf_frame_ = 0;
+  std::vector<map::KeyFramePtr> local_kfs_;
+  std::vector<map::MapPointPtr> local_points_;
+  int lost_frames_ = 0;
+  std::optional<size_t> last_reloc_frame_;
+  std::optional<size_t> first_init_frame_;
+};
+
+}  // namespace darkslam::slam
