@@ -1,0 +1,98 @@
+// Covisibility graph, spanning tree and map point bookkeeping on hand-built keyframes.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "feature/frame_features.h"
+#include "map/map.h"
+
+using namespace darkslam;
+using namespace darkslam::map;
+
+namespace {
+
+std::shared_ptr<const feature::FrameFeatures> random_features(size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc(static_cast<int>(n), 32, CV_8U);
+  for (size_t i = 0; i < n; ++i) {
+    kps.emplace_back(cv::Point2f(static_cast<float>(rng() % 640), static_cast<float>(rng() % 480)), 31.f, 0.f, 1.f, 0);
+    for (int b = 0; b < 32; ++b) desc.at<uint8_t>(static_cast<int>(i), b) = static_cast<uint8_t>(rng());
+  }
+  feature::ImageBounds bounds{0, 640, 0, 480};
+  return std::make_shared<feature::FrameFeatures>(
+      feature::FrameFeatures::build_undistorted(kps, desc, feature::ScaleLevels(8, 1.2), bounds));
+}
+
+}  // namespace
+
+TEST(Map, CovisibilityWeightsAndSpanningTree) {
+  Map m(0);
+  std::vector<KeyFramePtr> kfs;
+  for (int k = 0; k < 3; ++k) {
+    kfs.push_back(std::make_shared<KeyFrame>(m.next_keyframe_id(), static_cast<size_t>(k), k, random_features(100, k + 1),
+                                             SE3(Quat::Identity(), Vec3(-0.1 * k, 0, 0))));
+    m.add_keyframe(kfs.back());
+  }
+  // 40 points seen by kf0 and kf1, 20 of them also by kf2, 10 only by kf1 and kf2.
+  auto link = [&](const MapPointPtr& p, int k, size_t idx) {
+    p->add_observation(kfs[k].get(), idx);
+    kfs[k]->set_point(idx, p);
+  };
+  for (size_t j = 0; j < 50; ++j) {
+    auto p = std::make_shared<MapPoint>(m.next_point_id(), Vec3(0.01 * j, 0, 2), 0);
+    if (j < 40) link(p, 0, j);
+    link(p, 1, j);
+    if (j >= 20) link(p, 2, j);
+    m.add_point(p);
+  }
+  for (auto& kf : kfs) kf->update_connections();
+  EXPECT_EQ(kfs[0]->weight(kfs[1].get()), 40);
+  EXPECT_EQ(kfs[1]->weight(kfs[2].get()), 30);
+  EXPECT_EQ(kfs[0]->weight(kfs[2].get()), 20);
+  EXPECT_EQ(kfs[1]->best_covisibles(1).front(), kfs[0].get());
+  EXPECT_EQ(kfs[1]->parent(), kfs[0].get());
+  EXPECT_EQ(kfs[2]->parent(), kfs[1].get());  // its best earlier keyframe
+
+  // Removing kf1 keeps the tree connected and the points consistent.
+  kfs[1]->set_bad();
+  m.erase_keyframe(kfs[1].get());
+  EXPECT_TRUE(kfs[1]->bad());
+  EXPECT_EQ(kfs[2]->parent(), kfs[0].get());
+  EXPECT_EQ(kfs[0]->weight(kfs[1].get()), 0);
+  for (const auto& [id, p] : m.points()) EXPECT_FALSE(p->is_in(kfs[1].get()));
+  EXPECT_EQ(m.n_keyframes(), 2u);
+  // The first keyframe of a map is never removed.
+  kfs[0]->set_bad();
+  EXPECT_FALSE(kfs[0]->bad());
+}
+
+TEST(MapPoint, RepresentativeDescriptorAndScaleRange) {
+  auto f = random_features(3, 9);
+  auto features = std::make_shared<feature::FrameFeatures>(*f);
+  // Three observations whose descriptors differ from the first in 0, 8 and 16 bits: the middle
+  // one has the least median distance to the others.
+  cv::Mat& d = features->descriptors;
+  d.row(0).copyTo(d.row(1));
+  d.row(0).copyTo(d.row(2));
+  d.at<uint8_t>(1, 0) ^= 0xFF;
+  d.at<uint8_t>(2, 0) ^= 0xFF;
+  d.at<uint8_t>(2, 1) ^= 0xFF;
+  std::vector<KeyFramePtr> kfs;
+  auto p = std::make_shared<MapPoint>(0, Vec3(0, 0, 4), 0);
+  for (int k = 0; k < 3; ++k) {
+    kfs.push_back(std::make_shared<KeyFrame>(k, k, k, features, SE3(Quat::Identity(), Vec3(-0.2 * k, 0, 0))));
+    p->add_observation(kfs.back().get(), static_cast<size_t>(k));
+  }
+  p->update_descriptor();
+  EXPECT_EQ(std::memcmp(p->descriptor().data(), d.ptr<uint8_t>(1), 32), 0);
+  p->update_normal_and_depth();
+  EXPECT_GT(p->max_distance(), 4.0);
+  EXPECT_LT(p->min_distance(), 4.0);
+  EXPECT_NEAR(p->normal().z(), 1.0, 0.01);
+  EXPECT_EQ(p->predict_level(4.0, std::log(1.2), 8), 0);
+  EXPECT_GT(p->predict_level(1.5, std::log(1.2), 8), 3);
+
+  p->set_bad();
+  for (auto& kf : kfs) EXPECT_EQ(kf->n_tracked_points(1), 0);
+}

@@ -1,0 +1,88 @@
+// darkslam run end to end: outputs, their consistency, and bad input.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "io/state_log.h"
+#include "io/text.h"
+#include "io/trajectory.h"
+#include "support/test_support.h"
+
+namespace fs = std::filesystem;
+using namespace darkslam;
+
+namespace {
+std::string exe() { return test::darkslam_exe().string(); }
+std::string tum() { return (test::shared_dir() / "data" / "tum_fr1_rpy").string(); }
+}  // namespace
+
+TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
+  DARKSLAM_REQUIRE_SHARED();
+  test::TempDir dir;
+  const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + tum() +
+                                   "/camera.yaml --enhancer gamma:2 --out " + (dir / "out").string() +
+                                   " --max-frames 150 --no-mapping-thread --seed 3 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("ms per frame"), std::string::npos) << r.output;
+  const auto states = io::read_state_log(dir / "out" / "states.txt");
+  ASSERT_EQ(states.size(), 150u);
+  const auto traj = io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum);
+  size_t ok = 0;
+  for (const auto& s : states) ok += s.state == io::TrackingState::Ok;
+  EXPECT_EQ(traj.size(), ok) << "one trajectory line per OK frame";
+  EXPECT_GT(ok, 0u);
+  // Every trajectory stamp is an OK frame of the state log.
+  size_t k = 0;
+  for (const auto& s : states) {
+    if (s.state != io::TrackingState::Ok) continue;
+    ASSERT_LT(k, traj.size());
+    EXPECT_EQ(traj[k++].t_ns, s.t_ns);
+  }
+  EXPECT_GT(io::read_trajectory(dir / "out" / "keyframes.txt", io::TrajectoryFormat::Tum).size(), 1u);
+  const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+  EXPECT_EQ(j["frames"], 150);
+  EXPECT_EQ(j["frames_tracked"], ok);
+  EXPECT_EQ(j["enhancer"], "gamma:g=2");
+  for (const char* stage : {"enhance", "extract", "track", "total"}) {
+    ASSERT_TRUE(j["timing_ms"].contains(stage)) << stage;
+    for (const char* stat : {"median", "mean", "p95"}) EXPECT_TRUE(j["timing_ms"][stage][stat].is_number());
+  }
+  EXPECT_TRUE(j["time_to_initialize_s"].is_number());
+  for (const auto& e : fs::directory_iterator(dir / "out")) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  }
+}
+
+TEST(RunCli, BadInputIsAClearError) {
+  test::TempDir dir;
+  auto r = test::run_command(exe() + " run --dataset /no/such/seq --out " + (dir / "o").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("dataset not found: /no/such/seq"), std::string::npos) << r.output;
+
+  r = test::run_command(exe() + " run --dataset /no/such/seq");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+
+  r = test::run_command(exe() + " run --dataset x --out y --frobnicate");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+
+  if (test::shared_dir().empty()) GTEST_SKIP() << "../shared not found; skipping the cases that need a dataset";
+  r = test::run_command(exe() + " run --dataset " + tum() + " --enhancer sepia --out " + (dir / "o").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("sepia"), std::string::npos) << r.output;
+
+  test::write_file(dir / "bad.yaml", "%YAML:1.0\nCamera.fx: 500\nCamera.fy: 500\nCamera.cx: 320\nCamera.cy: 240\n"
+                                     "Camera.width: 752\nCamera.height: 480\n");
+  r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "bad.yaml").string() + " --out " +
+                        (dir / "o").string() + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("640x480"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "o" / "trajectory.txt"));
+
+  test::write_file(dir / "typo.yaml", "Camera.fx: 5OO\nCamera.fy: 500\nCamera.cx: 320\nCamera.cy: 240\n");
+  r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "typo.yaml").string() + " --out " +
+                        (dir / "o").string() + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("typo.yaml:1: Camera.fx: expected a number, got '5OO'"), std::string::npos) << r.output;
+}
