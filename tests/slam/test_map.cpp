@@ -68,24 +68,23 @@ TEST(Map, CovisibilityWeightsAndSpanningTree) {
 }
 
 TEST(MapPoint, RepresentativeDescriptorAndScaleRange) {
-  auto f = random_features(3, 9);
+  auto f = random_features(4, 9);
   auto features = std::make_shared<feature::FrameFeatures>(*f);
-  // Three observations whose descriptors differ from the first in 0, 8 and 16 bits: the middle
-  // one has the least median distance to the others.
+  // Four observations: two identical, one 8 bits away, one unrelated. The representative is
+  // the one with the least median distance to the others: the repeated descriptor.
   cv::Mat& d = features->descriptors;
   d.row(0).copyTo(d.row(1));
   d.row(0).copyTo(d.row(2));
-  d.at<uint8_t>(1, 0) ^= 0xFF;
   d.at<uint8_t>(2, 0) ^= 0xFF;
-  d.at<uint8_t>(2, 1) ^= 0xFF;
   std::vector<KeyFramePtr> kfs;
   auto p = std::make_shared<MapPoint>(0, Vec3(0, 0, 4), 0);
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < 4; ++k) {
     kfs.push_back(std::make_shared<KeyFrame>(k, k, k, features, SE3(Quat::Identity(), Vec3(-0.2 * k, 0, 0))));
     p->add_observation(kfs.back().get(), static_cast<size_t>(k));
   }
   p->update_descriptor();
-  EXPECT_EQ(std::memcmp(p->descriptor().data(), d.ptr<uint8_t>(1), 32), 0);
+  EXPECT_EQ(std::memcmp(p->descriptor().data(), d.ptr<uint8_t>(0), 32), 0);
+  EXPECT_NE(std::memcmp(p->descriptor().data(), d.ptr<uint8_t>(3), 32), 0);
   p->update_normal_and_depth();
   EXPECT_GT(p->max_distance(), 4.0);
   EXPECT_LT(p->min_distance(), 4.0);
