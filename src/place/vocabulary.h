@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -102,7 +103,7 @@ class Vocabulary {
   // The bytes save() writes.
   std::vector<uint8_t> serialize() const;
   // Parses the bytes of a file; `name` is used in error messages.
-  static Vocabulary deserialize(const std::vector<uint8_t>& bytes, const std::string& name);
+  static Vocabulary deserialize(std::span<const uint8_t> bytes, const std::string& name);
 
   int k() const { return k_; }
   int depth() const { return depth_; }
@@ -145,7 +146,7 @@ class Vocabulary {
  private:
   Vocabulary() = default;
   // The CRC-32 trailer of serialized bytes.
-  static uint32_t stored_checksum(const std::vector<uint8_t>& bytes);
+  static uint32_t stored_checksum(std::span<const uint8_t> bytes);
   // Fills first_child_, n_children_, node_depth_, the word maps from parent_, and checks that
   // children are consecutive and no node is deeper than L; Error(`what`) on violations.
   void derive_structure(const std::string& what);

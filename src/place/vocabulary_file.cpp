@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <memory>
 
 #include "common/error.h"
 #include "io/atomic_file.h"
@@ -111,7 +112,7 @@ uint64_t expected_size(const Header& h, uint32_t header_bytes) {
          8ull * h.words + 4;
 }
 
-bool looks_like_text_vocabulary(const std::vector<uint8_t>& bytes) {
+bool looks_like_text_vocabulary(std::span<const uint8_t> bytes) {
   // ORB-SLAM2's ORBvoc.txt starts with "k L scoring weighting", e.g. "10 6  0 0".
   size_t digits = 0, i = 0;
   for (; i < bytes.size() && i < 16; ++i) {
@@ -127,7 +128,7 @@ bool looks_like_text_vocabulary(const std::vector<uint8_t>& bytes) {
 
 }  // namespace
 
-uint32_t Vocabulary::stored_checksum(const std::vector<uint8_t>& bytes) {
+uint32_t Vocabulary::stored_checksum(std::span<const uint8_t> bytes) {
   Reader r(bytes.data(), bytes.size() - 4);
   return r.u32();
 }
@@ -172,16 +173,17 @@ Vocabulary Vocabulary::load(const fs::path& file) {
   if (fs::is_directory(file, ec)) fail("vocabulary {}: is a directory, not a file", file.string());
   std::ifstream in(file, std::ios::binary | std::ios::ate);
   if (!in) fail("vocabulary {}: cannot open for reading", file.string());
-  const std::streamoff size = in.tellg();
+  const auto size = static_cast<size_t>(std::max<std::streamoff>(in.tellg(), 0));
   in.seekg(0);
-  std::vector<uint8_t> bytes(static_cast<size_t>(std::max<std::streamoff>(size, 0)));
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()))) {
+  // Not zero-filled first: the file overwrites it all (a few ms less for a 5 MB file).
+  const std::unique_ptr<uint8_t[]> bytes(new uint8_t[std::max<size_t>(size, 1)]);
+  if (!in.read(reinterpret_cast<char*>(bytes.get()), static_cast<std::streamsize>(size))) {
     fail("vocabulary {}: read error", file.string());
   }
-  return deserialize(bytes, file.string());
+  return deserialize(std::span<const uint8_t>(bytes.get(), size), file.string());
 }
 
-Vocabulary Vocabulary::deserialize(const std::vector<uint8_t>& bytes, const std::string& name) {
+Vocabulary Vocabulary::deserialize(std::span<const uint8_t> bytes, const std::string& name) {
   const std::string what = fmt::format("vocabulary {}", name);
   if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
     if (looks_like_text_vocabulary(bytes)) {
