@@ -46,7 +46,10 @@ void VocabularyOptions::validate() const {
   if (std::pow(static_cast<double>(k), depth) > 4.0e9) {
     fail("vocabulary: k^depth = {}^{} exceeds the 32-bit word ids", k, depth);
   }
-  (void)to_string(weighting);
+  if (static_cast<uint32_t>(weighting) > static_cast<uint32_t>(Weighting::Binary)) {
+    fail("vocabulary: unknown weighting code {}", static_cast<uint32_t>(weighting));
+  }
+  if (scoring != Scoring::L1) fail("vocabulary: unknown scoring code {}", static_cast<uint32_t>(scoring));
 }
 
 void Vocabulary::derive_structure(const std::string& what) {

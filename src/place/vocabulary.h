@@ -73,7 +73,8 @@ struct TrainingInfo {
   std::string description;
 };
 
-// Called during training with a stage name ("level 3/5", "weights"), work done and total.
+// Called during training with a stage name ("clustering level 3/5", "weights"), work done and
+// total; from the training's worker threads, one call at a time.
 using TrainingProgress = std::function<void(const std::string& stage, size_t done, size_t total)>;
 
 // One descriptor quantized by the tree.
