@@ -16,6 +16,9 @@ namespace darkslam::enhance::nn {
 namespace {
 
 constexpr size_t kAlign = 64;
+// Below this many multiply-adds (~0.1 ms on one core) a layer runs in the calling thread: waking
+// the others would cost more than it saves.
+constexpr double kParallelMacs = 4e6;
 
 std::ptrdiff_t round_up(std::ptrdiff_t v, std::ptrdiff_t m) { return (v + m - 1) / m * m; }
 
@@ -93,6 +96,13 @@ void FeatureMap::resize(int channels, int height, int width) {
   stride_ = stride, plane_ = plane;
 }
 
+void FeatureMap::zero_rows(int y0, int y1) {
+  if (y0 >= y1) return;
+  for (int c = 0; c < channels_; ++c) {
+    std::memset(row(c, y0) - kLeftPad, 0, static_cast<size_t>(y1 - y0) * static_cast<size_t>(stride_) * sizeof(float));
+  }
+}
+
 std::vector<const float*> FeatureMap::planes(int first, int count) const {
   if (count < 0) count = channels_ - first;
   std::vector<const float*> out;
@@ -166,6 +176,11 @@ Conv Conv::merged_inputs(int group) const {
 }
 
 void Conv::run(std::span<const float* const> in, FeatureMap& out, Activation act, const FeatureMap* residual) const {
+  run_rows(in, out, act, residual, 0, out.height(), true);
+}
+
+void Conv::run_rows(std::span<const float* const> in, FeatureMap& out, Activation act, const FeatureMap* residual,
+                    int y0, int y1, bool parallel) const {
   if (static_cast<int>(in.size()) != cin_ || out.channels() != cout_) {
     fail("convolution {}->{}: given {} input planes and an output of {} channels", cin_, cout_, in.size(), out.channels());
   }
@@ -196,7 +211,13 @@ void Conv::run(std::span<const float* const> in, FeatureMap& out, Activation act
   job.act = act;
   const int slot = static_cast<int>(std::find(std::begin(kBlocks), std::end(kBlocks), packed_block_) - std::begin(kBlocks));
   const ConvFn fn = k_ == 3 ? k.conv3x3[slot] : k.conv1x1[slot];
-  parallel_rows(out.height(), [&](int y0, int y1) { fn(job, y0, y1); });
+  if (y0 < 0 || y1 > out.height() || y0 > y1) fail("convolution rows [{}, {}) outside a map of {} rows", y0, y1, out.height());
+  const double macs = static_cast<double>(y1 - y0) * out.width() * cin_ * cout_ * k_ * k_;
+  if (parallel && macs >= kParallelMacs) {
+    parallel_rows(y1 - y0, [&](int a, int b) { fn(job, y0 + a, y0 + b); });
+  } else {
+    fn(job, y0, y1);
+  }
 }
 
 DepthwiseConv::DepthwiseConv(int channels, std::span<const float> weight, std::span<const float> bias)
@@ -222,7 +243,12 @@ void DepthwiseConv::run(std::span<const float* const> in, FeatureMap& out, Activ
   job.out = out_planes.data();
   job.act = act;
   const KernelSet& k = kernels();
-  parallel_rows(out.height(), [&](int y0, int y1) { k.depthwise3x3(job, y0, y1); });
+  const double macs = static_cast<double>(out.height()) * out.width() * channels_ * 9;
+  if (macs >= kParallelMacs) {
+    parallel_rows(out.height(), [&](int y0, int y1) { k.depthwise3x3(job, y0, y1); });
+  } else {
+    k.depthwise3x3(job, 0, out.height());
+  }
 }
 
 }  // namespace darkslam::enhance::nn

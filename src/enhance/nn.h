@@ -39,6 +39,8 @@ class FeatureMap {
   // Pixel (x = 0, y) of channel c; x in [-1, width] and y in [-1, height] are valid (border).
   float* row(int c, int y) { return data_.get() + c * plane_ + (y + 1) * stride_ + kLeftPad; }
   const float* row(int c, int y) const { return data_.get() + c * plane_ + (y + 1) * stride_ + kLeftPad; }
+  // Sets rows [y0, y1) of every channel (and their borders) to zero.
+  void zero_rows(int y0, int y1);
   // Channel planes [first, first + count) as layer inputs.
   std::vector<const float*> planes(int first = 0, int count = -1) const;
 
@@ -71,8 +73,13 @@ class Conv {
 
   // out[c] = act(conv(in)) (+ residual[c] when given, added after the activation).
   // `in` lists cin planes of size out.height() x out.width(); `out` must have cout channels.
+  // Small layers run in the calling thread.
   void run(std::span<const float* const> in, FeatureMap& out, Activation act,
            const FeatureMap* residual = nullptr) const;
+  // Output rows [y0, y1) only; in the calling thread unless `parallel` (for callers that split
+  // the image into bands themselves).
+  void run_rows(std::span<const float* const> in, FeatureMap& out, Activation act, const FeatureMap* residual, int y0,
+                int y1, bool parallel = false) const;
 
  private:
   int choose_block() const;

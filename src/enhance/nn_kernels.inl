@@ -112,15 +112,19 @@ void conv_rows(const ConvJob& job, int y0, int y1) {
 void depthwise_rows(const DepthwiseJob& job, int y0, int y1) {
   for (int y = y0; y < y1; ++y) {
     for (int c = 0; c < job.channels; ++c) {
-      const float* w = job.weight + c * 9;
+      vec w[9];
+      for (int t = 0; t < 9; ++t) w[t] = vec{} + job.weight[c * 9 + t];
+      const vec bias = vec{} + job.bias[c];
       const float* src = job.in[c] + (y - 1) * job.stride - 1;
+      float* dst = job.out[c] + y * job.stride;
       for (int x0 = 0; x0 < job.width; x0 += VW) {
-        vec acc = vec{} + job.bias[c];
+        vec acc = bias;
         for (int ky = 0; ky < 3; ++ky) {
-          for (int kx = 0; kx < 3; ++kx) acc += w[ky * 3 + kx] * load(src + ky * job.stride + kx + x0);
+          const float* s = src + ky * job.stride + x0;
+          acc += w[ky * 3 + 0] * load(s) + w[ky * 3 + 1] * load(s + 1) + w[ky * 3 + 2] * load(s + 2);
         }
         const int n = job.width - x0 < VW ? job.width - x0 : VW;
-        store(job.out[c] + y * job.stride + x0, activate(acc, job.act), n);
+        store(dst + x0, activate(acc, job.act), n);
       }
     }
   }

@@ -100,28 +100,27 @@ class ZeroDcePP : public LearnedModel {
     const float* lut = detail::unit_lut();
     const auto& px = nn::kernels().pixels;
     nn::for_rows(h, [&](int y0, int y1) {
-      std::array<std::vector<float>, 3> v;
-      for (auto& c : v) c.resize(static_cast<size_t>(w));
+      std::array<std::vector<float>, 3> x, v;
+      for (int c = 0; c < 3; ++c) {
+        x[c].resize(static_cast<size_t>(w));
+        v[c].resize(static_cast<size_t>(w));
+      }
       for (int y = y0; y < y1; ++y) {
         const uint8_t* src = in.ptr<uint8_t>(y);
-        const float f = rows_.f[y];
-        const float* a_rows[3];
-        const float* b_rows[3];
-        for (int c = 0; c < 3; ++c) {
-          a_rows[c] = wide_.ptr<float>(c * hs + rows_.i0[y]);
-          b_rows[c] = wide_.ptr<float>(c * hs + rows_.i1[y]);
-        }
-        for (int c = 0; c < 3; ++c) {
-          float* d = v[c].data();
-          const float* ra = a_rows[c];
-          const float* rb = b_rows[c];
-          // RGB channel c is BGR byte 2 - c.
-          if (gray) {
-            for (int i = 0; i < w; ++i) d[i] = lut[src[i]];
-          } else {
-            for (int i = 0; i < w; ++i) d[i] = lut[src[3 * i + 2 - c]];
+        if (gray) {
+          for (int i = 0; i < w; ++i) x[0][i] = lut[src[i]];
+        } else {
+          for (int i = 0; i < w; ++i) {
+            x[0][i] = lut[src[3 * i + 2]];  // R
+            x[1][i] = lut[src[3 * i + 1]];
+            x[2][i] = lut[src[3 * i + 0]];
           }
-          px.curve_shared(d, ra, rb, f, kIterations, w, d);
+        }
+        const float f = rows_.f[y];
+        for (int c = 0; c < 3; ++c) {
+          const float* ra = wide_.ptr<float>(c * hs + rows_.i0[y]);
+          const float* rb = wide_.ptr<float>(c * hs + rows_.i1[y]);
+          px.curve_shared(x[gray ? 0 : c].data(), ra, rb, f, kIterations, w, v[c].data());
         }
         out.put(y, v[0].data(), v[1].data(), v[2].data(), w);
       }

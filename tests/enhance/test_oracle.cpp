@@ -184,3 +184,31 @@ TEST(OnnxEnhancer, EnlightenGanPresetMatchesTheReference) {
   EXPECT_EQ(cv::norm(out.gray, gray, cv::NORM_INF), 0);
   EXPECT_NE(e->spec().find("pad=plus,pad_to=16"), std::string::npos) << e->spec();
 }
+
+// SCI cuts the image into bands of rows by thread count; the result must not depend on where
+// the cuts fall (nor must the other models' on how rows are shared out).
+TEST(LearnedOracle, ResultDoesNotDependOnThreadCount) {
+  DARKSLAM_REQUIRE_SHARED();
+  cv::Mat in = cv::imread((oracle_dir() / "inputs" / "LIME_3.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(in.empty());
+  in = in(cv::Rect(0, 0, 97, 101)).clone();
+  cv::Mat gray;
+  cv::cvtColor(in, gray, cv::COLOR_BGR2GRAY);
+  const int threads = cv::getNumThreads();
+  for (const std::string spec : {"sci:medium", "zerodcepp:scale=4", "zerodce"}) {
+    for (const cv::Mat& image : {in, gray, cv::Mat(gray(cv::Rect(0, 0, 40, 7)))}) {
+      SCOPED_TRACE(spec + " on " + std::to_string(image.cols) + "x" + std::to_string(image.rows));
+      const auto e = make_enhancer(spec, EnhancerOptions{models_dir()});
+      std::vector<cv::Mat> results;
+      for (int t : {1, 3, 8}) {
+        cv::setNumThreads(t);
+        EnhanceOutput out;
+        e->apply(image, out);
+        results.push_back(out.color.clone());
+      }
+      cv::setNumThreads(threads);
+      EXPECT_EQ(cv::norm(results[0], results[1], cv::NORM_INF), 0);
+      EXPECT_EQ(cv::norm(results[0], results[2], cv::NORM_INF), 0);
+    }
+  }
+}
