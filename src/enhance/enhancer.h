@@ -3,6 +3,8 @@
 // A method is chosen by a spec string "NAME[:ARGS][+denoise=D...]", e.g. "none", "gamma:2",
 // "hist", "clahe:clip=2,tiles=8", "sci:medium", "zerodce", "zerodcepp:scale=8",
 // "onnx:PATH,preset=enlightengan", "sci:medium+denoise=bilateral".
+// list_methods() (and `darkslam enhance --list`) documents every method, parameter and default;
+// the grammar is in spec.h. An Enhancer is used by one thread at a time; it uses all cores.
 #pragma once
 
 #include <filesystem>
