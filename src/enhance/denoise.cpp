@@ -88,8 +88,8 @@ class TemporalDenoiser : public Denoiser {
  public:
   TemporalDenoiser(ParamReader& p, bool pre) {
     pre_ = pre;
-    alpha_ = static_cast<float>(p.number("alpha", 0.5, 0.01, 1));
-    threshold_ = static_cast<float>(p.number("threshold", 20, 0, 255));
+    alpha_ = p.number("alpha", 0.5, 0.01, 1);
+    threshold_ = p.number("threshold", 20, 0, 255);
   }
   std::string spec() const override {
     return "denoise=temporal,alpha=" + format_number(alpha_) + ",threshold=" + format_number(threshold_) +
@@ -104,6 +104,7 @@ class TemporalDenoiser : public Denoiser {
       return;
     }
     out.create(in.size(), in.type());
+    const auto alpha = static_cast<float>(alpha_), threshold = static_cast<float>(threshold_);
     for (int y = 0; y < in.rows; ++y) {
       const uint8_t* src = in.ptr<uint8_t>(y);
       float* s = state_.ptr<float>(y);
@@ -111,7 +112,7 @@ class TemporalDenoiser : public Denoiser {
       for (int i = 0; i < cols; ++i) {
         const float v = src[i];
         const float diff = v - s[i];
-        const float next = std::fabs(diff) > threshold_ ? v : s[i] + alpha_ * diff;
+        const float next = std::fabs(diff) > threshold ? v : s[i] + alpha * diff;
         s[i] = next;
         d[i] = static_cast<uint8_t>(next + 0.5f);
       }
@@ -119,7 +120,7 @@ class TemporalDenoiser : public Denoiser {
   }
 
  private:
-  float alpha_, threshold_;
+  double alpha_, threshold_;
   cv::Mat state_;  // CV_32F, channels interleaved
 };
 

@@ -28,7 +28,7 @@ std::unique_ptr<Enhancer> make_onnx_from(ParamReader& p) {
   o.path = p.required_text("path");
   o.preset = p.choice("preset", "none", {"none", "enlightengan"});
   if (o.preset == "enlightengan") {
-    o.in_lo = 0, o.in_hi = 1, o.out_lo = -1, o.out_hi = 1;
+    o.in_lo = 0.0, o.in_hi = 1.0, o.out_lo = -1.0, o.out_hi = 1.0;
     o.rgb = true, o.pad = "plus", o.pad_to = 16, o.rounding = Rounding::Truncate;
   }
   if (p.has("in")) parse_range(p.text("in", ""), "onnx parameter in", o.in_lo, o.in_hi);

@@ -26,8 +26,8 @@ std::unique_ptr<Enhancer> make_learned(std::unique_ptr<LearnedModel> model);
 struct OnnxOptions {
   std::string path;
   std::string preset = "none";
-  float in_lo = 0.0f, in_hi = 1.0f;    // value range the network takes
-  float out_lo = 0.0f, out_hi = 1.0f;  // value range it returns
+  double in_lo = 0.0, in_hi = 1.0;    // value range the network takes
+  double out_lo = 0.0, out_hi = 1.0;  // value range it returns
   bool rgb = true;                     // channel order of both tensors
   std::string pad = "none";            // none | up (to a multiple) | plus (h / n + 1) * n
   int pad_to = 16;
@@ -35,7 +35,7 @@ struct OnnxOptions {
 };
 std::unique_ptr<Enhancer> make_onnx(const OnnxOptions& options);
 // Parses "lo..hi" ("0..1", "-1..1"); Error naming the parameter otherwise.
-void parse_range(const std::string& text, const std::string& what, float& lo, float& hi);
+void parse_range(const std::string& text, const std::string& what, double& lo, double& hi);
 // The padded size of one dimension under a padding rule.
 int padded_size(int size, const std::string& rule, int multiple);
 

@@ -21,16 +21,16 @@ int padded_size(int size, const std::string& rule, int multiple) {
   fail("unknown padding rule '{}' (expected none, up or plus)", rule);
 }
 
-void parse_range(const std::string& text, const std::string& what, float& lo, float& hi) {
+void parse_range(const std::string& text, const std::string& what, double& lo, double& hi) {
   const size_t dots = text.find("..");
   bool ok = dots != std::string::npos && dots > 0;
   if (ok) {
     try {
       size_t used = 0;
       const std::string a = text.substr(0, dots), b = text.substr(dots + 2);
-      lo = std::stof(a, &used);
+      lo = std::stod(a, &used);
       ok = used == a.size();
-      hi = std::stof(b, &used);
+      hi = std::stod(b, &used);
       ok = ok && used == b.size() && hi > lo;
     } catch (const std::exception&) {
       ok = false;
@@ -55,7 +55,7 @@ class OnnxEnhancer : public Enhancer {
   }
 
   std::string spec() const override {
-    const auto range = [](float lo, float hi) { return format_number(lo) + ".." + format_number(hi); };
+    const auto range = [](double lo, double hi) { return format_number(lo) + ".." + format_number(hi); };
     return "onnx:path=" + o_.path + ",preset=" + o_.preset + ",in=" + range(o_.in_lo, o_.in_hi) +
            ",out=" + range(o_.out_lo, o_.out_hi) + ",order=" + (o_.rgb ? "rgb" : "bgr") + ",pad=" + o_.pad +
            ",pad_to=" + std::to_string(o_.pad_to) + ",round=" + (o_.rounding == Rounding::Nearest ? "nearest" : "trunc");
@@ -69,14 +69,14 @@ class OnnxEnhancer : public Enhancer {
     blob_.create(4, size, CV_32F);
     blob_.setTo(0.0f);
     const float* unit = detail::unit_lut();
-    const float span = o_.in_hi - o_.in_lo;
+    const auto span = static_cast<float>(o_.in_hi - o_.in_lo), in_lo = static_cast<float>(o_.in_lo);
     for (int c = 0; c < 3; ++c) {
       // Tensor channel c holds R, G, B (rgb) or B, G, R (bgr); the image is BGR.
       const int byte = in.channels() == 1 ? 0 : (o_.rgb ? 2 - c : c);
       for (int y = 0; y < h; ++y) {
         const uint8_t* src = in.ptr<uint8_t>(y);
         float* dst = blob_.ptr<float>(0, c, y);
-        for (int x = 0; x < w; ++x) dst[x] = unit[src[x * in.channels() + byte]] * span + o_.in_lo;
+        for (int x = 0; x < w; ++x) dst[x] = unit[src[x * in.channels() + byte]] * span + in_lo;
       }
     }
     net_.setInput(blob_);
@@ -88,8 +88,9 @@ class OnnxEnhancer : public Enhancer {
     }
     const int channels = result.size[1];
     const float offset = o_.rounding == Rounding::Nearest ? 0.5f : 0.0f;
+    const auto out_lo = static_cast<float>(o_.out_lo), out_span = static_cast<float>(o_.out_hi - o_.out_lo);
     const auto to_u8 = [&](float v) {
-      float s = (v - o_.out_lo) / (o_.out_hi - o_.out_lo) * 255.0f;
+      float s = (v - out_lo) / out_span * 255.0f;
       s += offset;
       s = s < 0.0f ? 0.0f : (s > 255.0f ? 255.0f : s);
       return static_cast<uint8_t>(s);

@@ -10,6 +10,7 @@
 
 #include "enhance/enhancer.h"
 #include "enhance/learned.h"
+#include "enhance/methods.h"
 #include "enhance/nn.h"
 #include "enhance/weights.h"
 #include "support/test_support.h"
@@ -183,6 +184,21 @@ TEST(OnnxEnhancer, EnlightenGanPresetMatchesTheReference) {
   cv::cvtColor(out.color, gray, cv::COLOR_BGR2GRAY);
   EXPECT_EQ(cv::norm(out.gray, gray, cv::NORM_INF), 0);
   EXPECT_NE(e->spec().find("pad=plus,pad_to=16"), std::string::npos) << e->spec();
+  EXPECT_EQ(make_enhancer(e->spec())->spec(), e->spec());
+
+  // Declared conventions override the preset's and are spelled out in the canonical spec.
+  const std::string custom = "onnx:" + (dir / "egan_like_w4.onnx").string() + ",preset=enlightengan,in=-1..1,out=0.1..0.9,pad=up";
+  EXPECT_EQ(make_enhancer(custom)->spec(), "onnx:path=" + (dir / "egan_like_w4.onnx").string() +
+                                                ",preset=enlightengan,in=-1..1,out=0.1..0.9,order=rgb,pad=up,pad_to=16,round=trunc");
+}
+
+TEST(OnnxEnhancer, PaddingRules) {
+  EXPECT_EQ(padded_size(480, "plus", 16), 496);  // the EnlightenGAN export: always at least one more block
+  EXPECT_EQ(padded_size(640, "plus", 16), 656);
+  EXPECT_EQ(padded_size(481, "plus", 16), 496);
+  EXPECT_EQ(padded_size(480, "up", 16), 480);
+  EXPECT_EQ(padded_size(481, "up", 16), 496);
+  EXPECT_EQ(padded_size(481, "none", 16), 481);
 }
 
 // SCI cuts the image into bands of rows by thread count; the result must not depend on where

@@ -54,6 +54,7 @@ TEST(EnhanceSpec, CanonicalSpecsRoundTrip) {
       {"clahe:tiles=4,clip=3.5", "clahe:clip=3.5,tiles=4"},
       {"gamma:4+denoise=bilateral", "gamma:g=4+denoise=bilateral,d=5,sigma_color=20,sigma_space=3,at=post"},
       {"none+denoise=temporal,alpha=0.25,at=pre", "none+denoise=temporal,alpha=0.25,threshold=20,at=pre"},
+      {"none+denoise=temporal,alpha=0.2,threshold=12.5", "none+denoise=temporal,alpha=0.2,threshold=12.5,at=post"},
       {"hist+denoise=guided+denoise=nlm,h=5",
        "hist+denoise=guided,radius=4,eps=100,at=post+denoise=nlm,h=5,template=7,search=21,at=post"},
   };
