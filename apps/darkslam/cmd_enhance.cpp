@@ -46,6 +46,14 @@ const cv::Mat& result_image(const enhance::EnhanceOutput& out, bool gray) {
   return gray || out.color.empty() ? out.gray : out.color;
 }
 
+// 8-bit, gray stays gray, colour becomes BGR.
+cv::Mat read_image(const fs::path& path) {
+  cv::Mat image = cv::imread(path.string(), cv::IMREAD_ANYCOLOR);
+  if (image.empty()) fail("cannot read image {}", path.string());
+  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
+  return image;
+}
+
 int run_enhance(const EnhanceArgs& args) {
   if (args.list) {
     print_methods();
@@ -64,11 +72,7 @@ int run_enhance(const EnhanceArgs& args) {
   const fs::path in_path(args.in);
   std::error_code ec;
   if (fs::is_regular_file(in_path, ec) && io::is_image_file(in_path)) {
-    // 8-bit, gray stays gray, colour becomes BGR.
-    cv::Mat input = cv::imread(in_path.string(), cv::IMREAD_ANYCOLOR);
-    if (input.empty()) fail("cannot read image {}", in_path.string());
-    if (input.channels() == 4) cv::cvtColor(input, input, cv::COLOR_BGRA2BGR);
-    enhancer->apply(input, out);
+    enhancer->apply(read_image(in_path), out);
     io::ensure_directory(args.out);
     const fs::path target = args.out / (in_path.stem().string() + ".png");
     io::write_image_atomic(target, result_image(out, args.gray));
@@ -76,11 +80,26 @@ int run_enhance(const EnhanceArgs& args) {
     return 0;
   }
 
-  // A dataset, or a plain folder of images (read in name order; its timestamps do not matter).
-  io::DatasetOptions dataset_options;
-  const auto kind = io::detect_dataset_kind(in_path);
-  if (kind == io::DatasetKind::Folder) dataset_options.fps = 1.0;
-  auto dataset = io::open_dataset(args.in, dataset_options);
+  // A plain folder of images: each on its own (sizes may differ), in name order, same names.
+  if (io::detect_dataset_kind(in_path) == io::DatasetKind::Folder) {
+    io::DatasetOptions folder_options;
+    folder_options.fps = 1.0;  // the folder reader wants one; the images' timestamps do not matter here
+    const auto folder = io::open_folder(in_path, folder_options);
+    io::ensure_directory(args.out);
+    Progress progress("enhance", folder->size());
+    size_t done = 0;
+    for (const auto& entry : folder->entries()) {
+      enhancer->apply(read_image(in_path / entry.relative_path), out);
+      io::write_image_atomic(args.out / entry.relative_path, result_image(out, args.gray));
+      progress.update(++done);
+    }
+    progress.finish();
+    spdlog::info("{} images enhanced into {}", done, args.out.string());
+    return 0;
+  }
+
+  // A dataset: frames in order, written in its layout.
+  auto dataset = io::open_dataset(args.in);
   io::DatasetWriter writer(*dataset, args.out);
   Progress progress("enhance", dataset->size());
   Stopwatch clock;

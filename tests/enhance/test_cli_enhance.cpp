@@ -82,7 +82,9 @@ TEST(EnhanceCli, TumDatasetKeepsItsLayout) {
 TEST(EnhanceCli, FolderOfImages) {
   test::TempDir dir;
   fs::create_directories(dir / "imgs");
-  cv::imwrite((dir / "imgs" / "a.png").string(), frame(1));
+  cv::Mat small;
+  cv::resize(frame(1), small, {16, 10});
+  cv::imwrite((dir / "imgs" / "a.png").string(), small);  // photos of different sizes are fine
   cv::imwrite((dir / "imgs" / "b.png").string(), frame(2));
   const auto r = test::run_command(exe() + " enhance --enhancer hist --in " + (dir / "imgs").string() + " --out " +
                                    (dir / "out").string());
@@ -90,7 +92,7 @@ TEST(EnhanceCli, FolderOfImages) {
   const cv::Mat b = cv::imread((dir / "out" / "b.png").string(), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(b.empty());
   EXPECT_EQ(cv::norm(b, enhanced("hist", frame(2)), cv::NORM_INF), 0);
-  EXPECT_TRUE(fs::exists(dir / "out" / "a.png"));
+  EXPECT_EQ(cv::imread((dir / "out" / "a.png").string(), cv::IMREAD_UNCHANGED).size(), cv::Size(16, 10));
 }
 
 TEST(EnhanceCli, LearnedModelWithModelsDir) {
