@@ -8,6 +8,10 @@
 // explicit (BLOCK accumulators of one vector each, which auto-vectorized loops over a local
 // array do not reliably keep in registers). Per output row and per tile of VW pixels, every
 // input tap is loaded once and multiplied into BLOCK output channels.
+//
+// Keep this file free of anything with external linkage from headers (std::vector, std::string,
+// inline library functions): such code is emitted as weak symbols, and the linker could pick the
+// AVX-512 copy for callers on any CPU. `nm` of the kernel objects should list kernel_set only.
 #include <cstring>
 
 #include "enhance/nn_kernels.h"
