@@ -228,3 +228,19 @@ TEST(LearnedOracle, ResultDoesNotDependOnThreadCount) {
     }
   }
 }
+
+// A view into a larger image (rows not contiguous) gives the same result as a copy of it.
+TEST(LearnedOracle, ImageViewsWork) {
+  DARKSLAM_REQUIRE_SHARED();
+  const cv::Mat full = cv::imread((oracle_dir() / "inputs" / "LIME_3.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(full.empty());
+  const cv::Mat view = full(cv::Rect(13, 7, 90, 61));
+  ASSERT_FALSE(view.isContinuous());
+  for (const std::string spec : {"sci:easy", "zerodcepp:scale=3", "zerodce", "clahe", "none+denoise=temporal"}) {
+    SCOPED_TRACE(spec);
+    EnhanceOutput a, b;
+    make_enhancer(spec, EnhancerOptions{models_dir()})->apply(view, a);
+    make_enhancer(spec, EnhancerOptions{models_dir()})->apply(view.clone(), b);
+    EXPECT_EQ(cv::norm(a.gray, b.gray, cv::NORM_INF), 0);
+  }
+}
