@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   bool verbose = false;
   app.add_flag("-v,--verbose", verbose, "Debug logging");
   app.fallthrough();
+  // Usage errors print the message and the (sub)command's help, then exit 2.
+  app.failure_message(CLI::FailureMessage::help);
 
   std::map<CLI::App*, app::RunFn> runners;
   for (const auto& spec : app::registered_commands()) {
