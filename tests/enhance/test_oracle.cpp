@@ -10,6 +10,7 @@
 
 #include "enhance/enhancer.h"
 #include "enhance/learned.h"
+#include "enhance/methods.h"
 #include "enhance/nn.h"
 #include "enhance/weights.h"
 #include "support/test_support.h"
@@ -183,4 +184,63 @@ TEST(OnnxEnhancer, EnlightenGanPresetMatchesTheReference) {
   cv::cvtColor(out.color, gray, cv::COLOR_BGR2GRAY);
   EXPECT_EQ(cv::norm(out.gray, gray, cv::NORM_INF), 0);
   EXPECT_NE(e->spec().find("pad=plus,pad_to=16"), std::string::npos) << e->spec();
+  EXPECT_EQ(make_enhancer(e->spec())->spec(), e->spec());
+
+  // Declared conventions override the preset's and are spelled out in the canonical spec.
+  const std::string custom = "onnx:" + (dir / "egan_like_w4.onnx").string() + ",preset=enlightengan,in=-1..1,out=0.1..0.9,pad=up";
+  EXPECT_EQ(make_enhancer(custom)->spec(), "onnx:path=" + (dir / "egan_like_w4.onnx").string() +
+                                                ",preset=enlightengan,in=-1..1,out=0.1..0.9,order=rgb,pad=up,pad_to=16,round=trunc");
+}
+
+TEST(OnnxEnhancer, PaddingRules) {
+  EXPECT_EQ(padded_size(480, "plus", 16), 496);  // the EnlightenGAN export: always at least one more block
+  EXPECT_EQ(padded_size(640, "plus", 16), 656);
+  EXPECT_EQ(padded_size(481, "plus", 16), 496);
+  EXPECT_EQ(padded_size(480, "up", 16), 480);
+  EXPECT_EQ(padded_size(481, "up", 16), 496);
+  EXPECT_EQ(padded_size(481, "none", 16), 481);
+}
+
+// SCI cuts the image into bands of rows by thread count; the result must not depend on where
+// the cuts fall (nor must the other models' on how rows are shared out).
+TEST(LearnedOracle, ResultDoesNotDependOnThreadCount) {
+  DARKSLAM_REQUIRE_SHARED();
+  cv::Mat in = cv::imread((oracle_dir() / "inputs" / "LIME_3.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(in.empty());
+  in = in(cv::Rect(0, 0, 97, 101)).clone();
+  cv::Mat gray;
+  cv::cvtColor(in, gray, cv::COLOR_BGR2GRAY);
+  const int threads = cv::getNumThreads();
+  for (const std::string spec : {"sci:medium", "zerodcepp:scale=4", "zerodce"}) {
+    for (const cv::Mat& image : {in, gray, cv::Mat(gray(cv::Rect(0, 0, 40, 7)))}) {
+      SCOPED_TRACE(spec + " on " + std::to_string(image.cols) + "x" + std::to_string(image.rows));
+      const auto e = make_enhancer(spec, EnhancerOptions{models_dir()});
+      std::vector<cv::Mat> results;
+      for (int t : {1, 3, 8}) {
+        cv::setNumThreads(t);
+        EnhanceOutput out;
+        e->apply(image, out);
+        results.push_back(out.color.clone());
+      }
+      cv::setNumThreads(threads);
+      EXPECT_EQ(cv::norm(results[0], results[1], cv::NORM_INF), 0);
+      EXPECT_EQ(cv::norm(results[0], results[2], cv::NORM_INF), 0);
+    }
+  }
+}
+
+// A view into a larger image (rows not contiguous) gives the same result as a copy of it.
+TEST(LearnedOracle, ImageViewsWork) {
+  DARKSLAM_REQUIRE_SHARED();
+  const cv::Mat full = cv::imread((oracle_dir() / "inputs" / "LIME_3.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(full.empty());
+  const cv::Mat view = full(cv::Rect(13, 7, 90, 61));
+  ASSERT_FALSE(view.isContinuous());
+  for (const std::string spec : {"sci:easy", "zerodcepp:scale=3", "zerodce", "clahe", "none+denoise=temporal"}) {
+    SCOPED_TRACE(spec);
+    EnhanceOutput a, b;
+    make_enhancer(spec, EnhancerOptions{models_dir()})->apply(view, a);
+    make_enhancer(spec, EnhancerOptions{models_dir()})->apply(view.clone(), b);
+    EXPECT_EQ(cv::norm(a.gray, b.gray, cv::NORM_INF), 0);
+  }
 }
