@@ -87,6 +87,16 @@ TEST(VocabCli, UsageErrorsExit2AndRuntimeErrorsExit1) {
   EXPECT_EQ(run_command(exe() + " vocab train --images . --k ten --out x.dsv").exit_code, 2);
   EXPECT_EQ(run_command(exe() + " vocab info").exit_code, 2);
   EXPECT_EQ(run_command(exe() + " vocab frobnicate").exit_code, 2);
+  for (const char* sub : {"train", "info"}) {
+    const auto help = run_command(fmt::format("{} vocab {} --help", exe(), sub));
+    EXPECT_EQ(help.exit_code, 0) << help.output;
+    EXPECT_NE(help.output.find("Options:"), std::string::npos) << help.output;
+  }
+  const auto train_help = run_command(exe() + " vocab train --help").output;
+  for (const char* option : {"--images", "--out", "--k", "--depth", "--features", "--max-images", "--seed",
+                             "--max-iterations", "--weighting", "--config", "--quiet"}) {
+    EXPECT_NE(train_help.find(option), std::string::npos) << option << " missing from\n" << train_help;
+  }
 
   const auto missing = run_command(fmt::format("{} vocab info {}", exe(), (dir / "none.dsv").string()));
   EXPECT_EQ(missing.exit_code, 1);
