@@ -100,6 +100,22 @@ void BM_Orb_OpenCV(benchmark::State& state) {
   state.counters["features"] = static_cast<double>(total) / static_cast<double>(state.iterations());
 }
 
+// Frames 100 and 101, for the matcher benchmarks.
+const std::vector<cv::Mat>& consecutive_frames() {
+  static const std::vector<cv::Mat> images = [] {
+    std::vector<cv::Mat> out;
+    const fs::path dir = shared_dir() / "data" / "tum_fr1_rpy" / "rgb";
+    std::vector<fs::path> files;
+    if (fs::is_directory(dir)) {
+      for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (size_t i = 100; i < files.size() && out.size() < 2; ++i) out.push_back(cv::imread(files[i].string(), cv::IMREAD_GRAYSCALE));
+    return out;
+  }();
+  return images;
+}
+
 // Features of two consecutive frames, for the matcher benchmarks.
 struct FramePair {
   feature::FrameFeatures f1, f2;
@@ -111,7 +127,7 @@ const FramePair& frame_pair() {
     for (int k = 0; k < 2; ++k) {
       std::vector<cv::KeyPoint> kps;
       cv::Mat d;
-      extractor.extract(frames()[static_cast<size_t>(k)], kps, d);
+      extractor.extract(consecutive_frames()[static_cast<size_t>(k)], kps, d);
       auto f = feature::FrameFeatures::build_undistorted(kps, d, extractor.levels(), {0, 640, 0, 480});
       (k == 0 ? p.f1 : p.f2) = std::move(f);
     }

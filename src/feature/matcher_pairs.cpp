@@ -114,6 +114,9 @@ std::vector<Match> search_epipolar(const FrameFeatures& f1, const FrameFeatures&
   std::vector<Match> proposals;
   const Mat33& F = geometry.F12;
   std::vector<int> best_i2(f1.size(), -1), best_d(f1.size(), std::numeric_limits<int>::max());
+  // Without groups every pair is compared: one bulk distance row per keypoint of f1.
+  const bool all_pairs = (groups1 == nullptr || groups2 == nullptr) && !f2.empty() && f2.descriptors.isContinuous();
+  std::vector<int> dist(all_pairs ? f2.size() : 0);
   for_each_candidate_set(f1, f2, groups1, groups2, [&](int i1, const std::vector<int>& candidates) {
     if (!usable(usable1, i1)) return;
     const Vec2& x1 = f1.undistorted_px[static_cast<size_t>(i1)];
@@ -122,9 +125,10 @@ std::vector<Match> search_epipolar(const FrameFeatures& f1, const FrameFeatures&
     const double line_norm2 = l.x() * l.x() + l.y() * l.y();
     if (!(line_norm2 > 0)) return;
     const uint8_t* q = f1.descriptor(i1);
+    if (all_pairs) hamming256_many(q, f2.descriptor(0), f2.size(), f2.descriptors.step[0], dist.data());
     for (int i2 : candidates) {
       if (!usable(usable2, i2)) continue;
-      const int d = hamming256(q, f2.descriptor(i2));
+      const int d = all_pairs ? dist[static_cast<size_t>(i2)] : hamming256(q, f2.descriptor(i2));
       if (d > options.max_distance || d >= best_d[static_cast<size_t>(i1)]) continue;
       const Vec2& x2 = f2.undistorted_px[static_cast<size_t>(i2)];
       const int level2 = f2.level(i2);
