@@ -54,6 +54,8 @@ bool have_frames(benchmark::State& state) {
   return true;
 }
 
+void BM_Orb_OpenCV(benchmark::State& state);
+
 void run_ours(benchmark::State& state, feature::OrbExtractorOptions options) {
   if (!have_frames(state)) return;
   feature::OrbExtractor extractor(options);
@@ -74,10 +76,23 @@ void BM_Orb_OursSerial(benchmark::State& state) {
   o.parallel = false;
   run_ours(state, o);
 }
-void BM_Orb_OursOpenCVDescriptor(benchmark::State& state) {
+void BM_Orb_OursBuiltinDescriptor(benchmark::State& state) {
   feature::OrbExtractorOptions o;
-  o.descriptor = feature::DescriptorBackend::OpenCV;
+  o.descriptor = feature::DescriptorBackend::Builtin;
   run_ours(state, o);
+}
+void BM_Orb_OursSerialBuiltinDescriptor(benchmark::State& state) {
+  feature::OrbExtractorOptions o;
+  o.descriptor = feature::DescriptorBackend::Builtin;
+  o.parallel = false;
+  run_ours(state, o);
+}
+// cv::ORB in one thread, for comparison with the serial variants.
+void BM_Orb_OpenCVSerial(benchmark::State& state) {
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  BM_Orb_OpenCV(state);
+  cv::setNumThreads(threads);
 }
 void BM_Orb_OursAdaptive(benchmark::State& state) {
   feature::OrbExtractorOptions o;
@@ -187,7 +202,9 @@ BENCHMARK(BM_Match_Epipolar1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_Ours)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OpenCV)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursSerial)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Orb_OursOpenCVDescriptor)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OursBuiltinDescriptor)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OursSerialBuiltinDescriptor)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OpenCVSerial)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursAdaptive)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

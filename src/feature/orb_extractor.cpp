@@ -105,8 +105,7 @@ struct OrbExtractor::Level {
   float cell_w = 0, cell_h = 0;
   std::vector<int> cell_ini, cell_min;   // FAST thresholds per cell (row-major)
   std::vector<float> cell_best;          // strongest FAST score per cell
-  std::vector<cv::KeyPoint> fast;        // raw FAST output at the lowest threshold
-  std::vector<int> fast_cell;            // cell of each raw corner
+  std::vector<cv::KeyPoint> fast;        // output of one FAST call
   std::vector<cv::KeyPoint> candidates;  // all corners of the level
   std::vector<cv::KeyPoint> keypoints;   // selected, level coordinates
   std::vector<int> selected;
@@ -249,32 +248,79 @@ void OrbExtractor::process_level(int level) {
   }
   const int lowest = *std::min_element(lv.cell_min.begin(), lv.cell_min.end());
 
-  // One FAST pass over the level at the lowest threshold. The FAST score of a corner does not
-  // depend on the threshold it was detected with, so "FAST at t" is exactly "score >= t" of this
-  // pass; a cell then keeps its corners above its first threshold, or, if it has none, those
-  // above its fallback threshold (ORB-SLAM2's per-cell retry, without ~1000 small FAST calls, and
-  // with non-maximum suppression that sees across cell borders).
-  const cv::Rect padded(lv.area.x - kFastRadius, lv.area.y - kFastRadius, lv.area.width + 2 * kFastRadius,
-                        lv.area.height + 2 * kFastRadius);
-  lv.fast.clear();
-  cv::FAST(lv.image(padded), lv.fast, lowest, true, cv::FastFeatureDetector::TYPE_9_16);
-  lv.fast_cell.resize(lv.fast.size());
-  lv.cell_best.assign(n_cells, 0.0f);
-  for (size_t i = 0; i < lv.fast.size(); ++i) {
-    cv::KeyPoint& kp = lv.fast[i];
-    kp.pt.x += static_cast<float>(padded.x);
-    kp.pt.y += static_cast<float>(padded.y);
+  // FAST scores do not depend on the detection threshold, so "FAST at t" is exactly "score >= t"
+  // of a pass at any lower threshold. Pass 1 runs over the whole level at the lowest first
+  // threshold; each cell keeps its corners at or above its own first threshold. Pass 2 runs the
+  // fallback threshold only over runs of cells that kept nothing (ORB-SLAM2's per-cell retry,
+  // with few FAST calls and non-maximum suppression that sees across cell borders).
+  auto cell_of = [&](const cv::KeyPoint& kp) {
     const int c = std::clamp(static_cast<int>((kp.pt.x - lv.area.x) / lv.cell_w), 0, lv.cols - 1);
     const int r = std::clamp(static_cast<int>((kp.pt.y - lv.area.y) / lv.cell_h), 0, lv.rows - 1);
-    const int k = r * lv.cols + c;
-    lv.fast_cell[i] = k;
+    return r * lv.cols + c;
+  };
+  // FAST on `rect` (level coordinates) at threshold th into lv.fast, in level coordinates.
+  auto fast_on = [&](cv::Rect rect, int th) {
+    rect &= cv::Rect(0, 0, lv.image.cols, lv.image.rows);
+    lv.fast.clear();
+    cv::FAST(lv.image(rect), lv.fast, th, true, cv::FastFeatureDetector::TYPE_9_16);
+    for (cv::KeyPoint& kp : lv.fast) {
+      kp.pt.x += static_cast<float>(rect.x);
+      kp.pt.y += static_cast<float>(rect.y);
+    }
+  };
+  const int first = *std::min_element(lv.cell_ini.begin(), lv.cell_ini.end());
+  fast_on(cv::Rect(lv.area.x - kFastRadius, lv.area.y - kFastRadius, lv.area.width + 2 * kFastRadius,
+                   lv.area.height + 2 * kFastRadius),
+          first);
+  lv.cell_best.assign(n_cells, 0.0f);
+  for (const cv::KeyPoint& kp : lv.fast) {
+    const int k = cell_of(kp);
     lv.cell_best[k] = std::max(lv.cell_best[k], kp.response);
   }
-  for (size_t i = 0; i < lv.fast.size(); ++i) {
-    const int k = lv.fast_cell[i];
-    const float th = lv.cell_best[k] >= static_cast<float>(lv.cell_ini[k]) ? static_cast<float>(lv.cell_ini[k])
-                                                                            : static_cast<float>(lv.cell_min[k]);
-    if (lv.fast[i].response >= th) lv.candidates.push_back(lv.fast[i]);
+  const bool pass1_has_all = first <= lowest;  // pass 1 already ran at every fallback threshold
+  for (const cv::KeyPoint& kp : lv.fast) {
+    const int k = cell_of(kp);
+    const bool fallback = lv.cell_best[k] < static_cast<float>(lv.cell_ini[k]);
+    if (kp.response >= static_cast<float>(fallback ? lv.cell_min[k] : lv.cell_ini[k])) {
+      if (!fallback || pass1_has_all) lv.candidates.push_back(kp);
+    }
+  }
+  if (!pass1_has_all) {
+    // Pad by one pixel more than FAST's border so that non-maximum suppression inside the run
+    // compares with scored neighbours, exactly as a pass over the whole level would.
+    constexpr int kPad = kFastRadius + 2;
+    for (int r = 0; r < lv.rows; ++r) {
+      for (int c = 0; c < lv.cols;) {
+        const auto is_fallback = [&](int col) {
+          const size_t k = static_cast<size_t>(r) * lv.cols + col;
+          return lv.cell_best[k] < static_cast<float>(lv.cell_ini[k]);
+        };
+        if (!is_fallback(c)) {
+          ++c;
+          continue;
+        }
+        int end = c;
+        int run_min = 255;
+        while (end < lv.cols && is_fallback(end)) {
+          run_min = std::min(run_min, lv.cell_min[static_cast<size_t>(r) * lv.cols + end]);
+          ++end;
+        }
+        const cv::Rect first_cell = lv.cell_rect(c, r), last_cell = lv.cell_rect(end - 1, r);
+        fast_on(cv::Rect(first_cell.x - kPad, first_cell.y - kPad, last_cell.br().x - first_cell.x + 2 * kPad,
+                         first_cell.height + 2 * kPad),
+                run_min);
+        for (const cv::KeyPoint& kp : lv.fast) {
+          if (!lv.area.contains(cv::Point(cvRound(kp.pt.x), cvRound(kp.pt.y)))) continue;
+          const int k = cell_of(kp);
+          if (k / lv.cols != r || k % lv.cols < c || k % lv.cols >= end) continue;  // another row or run
+          if (kp.response >= static_cast<float>(lv.cell_min[k])) {
+            lv.candidates.push_back(kp);
+            lv.cell_best[k] = std::max(lv.cell_best[k], kp.response);
+          }
+        }
+        c = end;
+      }
+    }
   }
   double ini_sum = 0;
   for (size_t k = 0; k < n_cells; ++k) {
