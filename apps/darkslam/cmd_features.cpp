@@ -1,10 +1,11 @@
 // darkslam features: the ORB front end against OpenCV's ORB on a sequence. For each extractor,
 // the time per frame and the mean number of matches between consecutive frames (frame i and
 // i + step) that survive a fundamental-matrix RANSAC (1 px, confidence 0.99), both sides matched
-// by the same brute-force Hamming matcher.
+// by the same brute-force Hamming matcher, and how evenly the keypoints cover the image.
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 
@@ -81,8 +82,21 @@ class OpenCVSide : public Side {
 };
 
 struct SideResult {
-  std::vector<double> extract_ms, features, matches, inliers;
+  std::vector<double> extract_ms, features, matches, inliers, coverage;
 };
+
+// Spread of the keypoints: the fraction of the cells of a 16 x 12 grid over the image that hold
+// at least one keypoint.
+double coverage(const std::vector<cv::KeyPoint>& keypoints, cv::Size size) {
+  constexpr int kCols = 16, kRows = 12;
+  std::vector<uint8_t> hit(kCols * kRows, 0);
+  for (const auto& kp : keypoints) {
+    const int c = std::clamp(static_cast<int>(kp.pt.x * kCols / size.width), 0, kCols - 1);
+    const int r = std::clamp(static_cast<int>(kp.pt.y * kRows / size.height), 0, kRows - 1);
+    hit[static_cast<size_t>(r * kCols + c)] = 1;
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / (kCols * kRows);
+}
 
 int inliers_between(const Extracted& a, const Extracted& b, const Args& args, double& matches_out) {
   const auto matches = feature::match_brute_force(a.descriptors, b.descriptors, args.ratio, args.cross_check);
@@ -156,6 +170,7 @@ int run(const Args& args) {
       sides[s]->extract(frame->image, e);
       results[s].extract_ms.push_back(sw.elapsed_ms());
       results[s].features.push_back(static_cast<double>(e.keypoints.size()));
+      results[s].coverage.push_back(coverage(e.keypoints, frame->image.size()));
       e.points.reserve(e.keypoints.size());
       for (const auto& kp : e.keypoints) {
         if (camera && camera->has_distortion()) {
@@ -183,8 +198,8 @@ int run(const Args& args) {
   fmt::print("dataset {} | {} frames, pairs (i, i+{}) | points {} | matcher: brute force, cross-check {}, ratio {}\n",
              dataset->name(), n, args.step, camera && camera->has_distortion() ? "undistorted" : "as detected",
              args.cross_check ? "on" : "off", args.ratio < 1.0 ? fmt::format("{}", args.ratio) : std::string("off"));
-  fmt::print("{:<14} {:>9} {:>9} {:>13} {:>15} {:>15} {:>11}\n", "extractor", "features", "matches", "inliers mean",
-             "inliers median", "extract ms med", "ms mean");
+  fmt::print("{:<14} {:>9} {:>9} {:>13} {:>15} {:>9} {:>15} {:>11}\n", "extractor", "features", "matches",
+             "inliers mean", "inliers median", "coverage", "extract ms med", "ms mean");
   nlohmann::json out;
   out["dataset"] = args.dataset;
   out["frames"] = n;
@@ -192,14 +207,16 @@ int run(const Args& args) {
   out["extractor_options"] = o.describe();
   for (size_t s = 0; s < sides.size(); ++s) {
     const Summary t = summarize(results[s].extract_ms), f = summarize(results[s].features),
-                  m = summarize(results[s].matches), in = summarize(results[s].inliers);
-    fmt::print("{:<14} {:>9.1f} {:>9.1f} {:>13.1f} {:>15.1f} {:>15.2f} {:>11.2f}\n", sides[s]->name(), f.mean, m.mean,
-               in.mean, in.median, t.median, t.mean);
+                  m = summarize(results[s].matches), in = summarize(results[s].inliers),
+                  cov = summarize(results[s].coverage);
+    fmt::print("{:<14} {:>9.1f} {:>9.1f} {:>13.1f} {:>15.1f} {:>9.2f} {:>15.2f} {:>11.2f}\n", sides[s]->name(), f.mean,
+               m.mean, in.mean, in.median, cov.mean, t.median, t.mean);
     out["extractors"].push_back({{"name", sides[s]->name()},
                                  {"features_mean", f.mean},
                                  {"matches_mean", m.mean},
                                  {"inliers_mean", in.mean},
                                  {"inliers_median", in.median},
+                                 {"coverage_mean", cov.mean},
                                  {"extract_ms_median", t.median},
                                  {"extract_ms_mean", t.mean}});
   }
