@@ -201,6 +201,8 @@ void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypo
   for (const Level& lv : work_) total += static_cast<int>(lv.keypoints.size());
   keypoints.clear();
   keypoints.reserve(total);
+  // A fresh matrix every call: callers keep earlier descriptors (FrameFeatures shares the data).
+  descriptors.release();
   descriptors.create(total, kOrbDescriptorBytes, CV_8U);
   int row = 0;
   for (int l = 0; l < n_levels(); ++l) {

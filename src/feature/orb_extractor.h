@@ -97,8 +97,9 @@ class OrbExtractor {
   // keypoints: level-0 pixel coordinates of the input (distorted) image, grouped by level in
   // increasing order; octave = level, angle in degrees [0, 360), response = FAST score,
   // size = 31 * scale(level). descriptors: N x 32 CV_8U, row i belongs to keypoints[i].
-  // Buffers are allocated on the first call for a given image size and reused afterwards.
-  // Not thread-safe: use one extractor per thread.
+  // Internal buffers are allocated on the first call for a given image size and reused;
+  // `descriptors` gets new storage on every call, so matrices of earlier calls that share data
+  // with it (e.g. held by FrameFeatures) stay valid. Not thread-safe: one extractor per thread.
   void extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors);
 
   const OrbExtractorOptions& options() const { return options_; }

@@ -194,6 +194,18 @@ TEST(OrbExtractor, DescriptorBackendsShareKeypoints) {
   EXPECT_GT(cv::norm(a.descriptors, b.descriptors, cv::NORM_HAMMING), 0) << "different patterns";
 }
 
+TEST(OrbExtractor, EarlierDescriptorsSurviveTheNextCall) {
+  OrbExtractor extractor;
+  std::vector<cv::KeyPoint> k;
+  cv::Mat d;
+  extractor.extract(test::noise_texture({640, 480}, 60, 21), k, d);
+  const cv::Mat kept = d;  // shares the data, as FrameFeatures::build does
+  const cv::Mat copy = d.clone();
+  extractor.extract(test::noise_texture({640, 480}, 60, 22), k, d);
+  EXPECT_EQ(cv::norm(kept, copy, cv::NORM_HAMMING), 0);
+  EXPECT_GT(cv::norm(d, copy, cv::NORM_HAMMING), 0);
+}
+
 // The descriptor itself: recomputed at the rotated position with the re-measured angle, a
 // keypoint's descriptor should change by few bits.
 TEST(OrbExtractor, SteeredBriefIsRotationInvariant) {
