@@ -17,6 +17,7 @@
 #include "common/progress.h"
 #include "common/stats.h"
 #include "common/timer.h"
+#include "enhance/enhancer.h"
 #include "feature/matcher.h"
 #include "feature/orb_extractor.h"
 #include "geometry/camera.h"
@@ -39,6 +40,8 @@ struct Args {
   std::string levels_by;   // empty: the settings'
   double ratio = 1.0;
   bool cross_check = true;
+  std::string enhancer = "none";
+  std::string models;
   std::string json;
   bool quiet = false;
 };
@@ -152,6 +155,11 @@ int run(const Args& args) {
   std::vector<SideResult> results(sides.size());
   std::vector<std::vector<Extracted>> history(sides.size());  // the last `step` frames per side
 
+  enhance::EnhancerOptions eopt;
+  eopt.models_dir = args.models;
+  auto enhancer = enhance::make_enhancer(args.enhancer, eopt);
+  enhance::EnhanceOutput enhanced;
+
   std::optional<geometry::PinholeCamera> camera;
   cv::setRNGSeed(20240601);  // RANSAC sampling
   const size_t total = args.max_frames > 0 ? std::min(args.max_frames, dataset->size()) : dataset->size();
@@ -164,10 +172,11 @@ int run(const Args& args) {
       if (c.width == 0) c.width = frame->image.cols, c.height = frame->image.rows;
       camera.emplace(c);
     }
+    enhancer->apply(frame->image, enhanced);
     for (size_t s = 0; s < sides.size(); ++s) {
       Extracted e;
       Stopwatch sw;
-      sides[s]->extract(frame->image, e);
+      sides[s]->extract(enhanced.gray, e);
       results[s].extract_ms.push_back(sw.elapsed_ms());
       results[s].features.push_back(static_cast<double>(e.keypoints.size()));
       results[s].coverage.push_back(coverage(e.keypoints, frame->image.size()));
@@ -195,8 +204,9 @@ int run(const Args& args) {
   if (n < static_cast<size_t>(args.step) + 1) fail("{}: {} frames, too few for step {}", args.dataset, n, args.step);
 
   fmt::print("{}\n", o.describe());
-  fmt::print("dataset {} | {} frames, pairs (i, i+{}) | points {} | matcher: brute force, cross-check {}, ratio {}\n",
-             dataset->name(), n, args.step, camera && camera->has_distortion() ? "undistorted" : "as detected",
+  fmt::print("dataset {} | enhancer {} | {} frames, pairs (i, i+{}) | points {} | matcher: brute force, cross-check "
+             "{}, ratio {}\n",
+             dataset->name(), enhancer->spec(), n, args.step, camera && camera->has_distortion() ? "undistorted" : "as detected",
              args.cross_check ? "on" : "off", args.ratio < 1.0 ? fmt::format("{}", args.ratio) : std::string("off"));
   fmt::print("{:<14} {:>9} {:>9} {:>13} {:>15} {:>9} {:>15} {:>11}\n", "extractor", "features", "matches",
              "inliers mean", "inliers median", "coverage", "extract ms med", "ms mean");
@@ -204,6 +214,7 @@ int run(const Args& args) {
   out["dataset"] = args.dataset;
   out["frames"] = n;
   out["step"] = args.step;
+  out["enhancer"] = enhancer->spec();
   out["extractor_options"] = o.describe();
   for (size_t s = 0; s < sides.size(); ++s) {
     const Summary t = summarize(results[s].extract_ms), f = summarize(results[s].features),
@@ -247,6 +258,10 @@ RunFn setup(CLI::App& sub) {
   sub.add_option("--ratio", args->ratio, "Nearest/second-nearest ratio test of the matcher (1: off)")
       ->capture_default_str();
   sub.add_flag("!--no-cross-check", args->cross_check, "Do not require mutual nearest neighbours");
+  sub.add_option("--enhancer", args->enhancer,
+                 "Enhancer applied to every frame before both extractors (spec as for darkslam enhance)")
+      ->capture_default_str();
+  sub.add_option("--models", args->models, "Folder of the learned enhancers' weights (default: ../shared/models)");
   sub.add_option("--json", args->json, "Also write the figures to this JSON file");
   sub.add_flag("-q,--quiet", args->quiet, "No progress line");
   return [args] { return run(*args); };

@@ -28,6 +28,22 @@ TEST(FeaturesCommand, ComparesBothExtractorsOnASequence) {
   }
 }
 
+TEST(FeaturesCommand, EnhancesFramesBeforeExtraction) {
+  DARKSLAM_REQUIRE_SHARED();
+  test::TempDir dir;
+  const auto dataset = test::shared_dir() / "data" / "tum_fr1_rpy";
+  const auto r = test::run_command(test::darkslam_exe().string() + " features -q --dataset " + dataset.string() +
+                                   " --max-frames 3 --enhancer gamma:2 --json " + (dir / "out.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir / "out.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["enhancer"], "gamma:g=2");
+  EXPECT_EQ(test::run_command(test::darkslam_exe().string() + " features -q --max-frames 3 --enhancer nosuch --dataset " +
+                              dataset.string())
+                .exit_code,
+            1);
+}
+
 TEST(FeaturesCommand, ReportsBadArguments) {
   DARKSLAM_REQUIRE_SHARED();
   const auto dataset = test::shared_dir() / "data" / "tum_fr1_rpy";
