@@ -1,10 +1,11 @@
 // darkslam features: the ORB front end against OpenCV's ORB on a sequence. For each extractor,
 // the time per frame and the mean number of matches between consecutive frames (frame i and
 // i + step) that survive a fundamental-matrix RANSAC (1 px, confidence 0.99), both sides matched
-// by the same brute-force Hamming matcher.
+// by the same brute-force Hamming matcher, and how evenly the keypoints cover the image.
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 
@@ -16,6 +17,7 @@
 #include "common/progress.h"
 #include "common/stats.h"
 #include "common/timer.h"
+#include "enhance/enhancer.h"
 #include "feature/matcher.h"
 #include "feature/orb_extractor.h"
 #include "geometry/camera.h"
@@ -38,6 +40,8 @@ struct Args {
   std::string levels_by;   // empty: the settings'
   double ratio = 1.0;
   bool cross_check = true;
+  std::string enhancer = "none";
+  std::string models;
   std::string json;
   bool quiet = false;
 };
@@ -81,8 +85,21 @@ class OpenCVSide : public Side {
 };
 
 struct SideResult {
-  std::vector<double> extract_ms, features, matches, inliers;
+  std::vector<double> extract_ms, features, matches, inliers, coverage;
 };
+
+// Spread of the keypoints: the fraction of the cells of a 16 x 12 grid over the image that hold
+// at least one keypoint.
+double coverage(const std::vector<cv::KeyPoint>& keypoints, cv::Size size) {
+  constexpr int kCols = 16, kRows = 12;
+  std::vector<uint8_t> hit(kCols * kRows, 0);
+  for (const auto& kp : keypoints) {
+    const int c = std::clamp(static_cast<int>(kp.pt.x * kCols / size.width), 0, kCols - 1);
+    const int r = std::clamp(static_cast<int>(kp.pt.y * kRows / size.height), 0, kRows - 1);
+    hit[static_cast<size_t>(r * kCols + c)] = 1;
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / (kCols * kRows);
+}
 
 int inliers_between(const Extracted& a, const Extracted& b, const Args& args, double& matches_out) {
   const auto matches = feature::match_brute_force(a.descriptors, b.descriptors, args.ratio, args.cross_check);
@@ -138,6 +155,11 @@ int run(const Args& args) {
   std::vector<SideResult> results(sides.size());
   std::vector<std::vector<Extracted>> history(sides.size());  // the last `step` frames per side
 
+  enhance::EnhancerOptions eopt;
+  eopt.models_dir = args.models;
+  auto enhancer = enhance::make_enhancer(args.enhancer, eopt);
+  enhance::EnhanceOutput enhanced;
+
   std::optional<geometry::PinholeCamera> camera;
   cv::setRNGSeed(20240601);  // RANSAC sampling
   const size_t total = args.max_frames > 0 ? std::min(args.max_frames, dataset->size()) : dataset->size();
@@ -150,12 +172,14 @@ int run(const Args& args) {
       if (c.width == 0) c.width = frame->image.cols, c.height = frame->image.rows;
       camera.emplace(c);
     }
+    enhancer->apply(frame->image, enhanced);
     for (size_t s = 0; s < sides.size(); ++s) {
       Extracted e;
       Stopwatch sw;
-      sides[s]->extract(frame->image, e);
+      sides[s]->extract(enhanced.gray, e);
       results[s].extract_ms.push_back(sw.elapsed_ms());
       results[s].features.push_back(static_cast<double>(e.keypoints.size()));
+      results[s].coverage.push_back(coverage(e.keypoints, frame->image.size()));
       e.points.reserve(e.keypoints.size());
       for (const auto& kp : e.keypoints) {
         if (camera && camera->has_distortion()) {
@@ -180,26 +204,30 @@ int run(const Args& args) {
   if (n < static_cast<size_t>(args.step) + 1) fail("{}: {} frames, too few for step {}", args.dataset, n, args.step);
 
   fmt::print("{}\n", o.describe());
-  fmt::print("dataset {} | {} frames, pairs (i, i+{}) | points {} | matcher: brute force, cross-check {}, ratio {}\n",
-             dataset->name(), n, args.step, camera && camera->has_distortion() ? "undistorted" : "as detected",
+  fmt::print("dataset {} | enhancer {} | {} frames, pairs (i, i+{}) | points {} | matcher: brute force, cross-check "
+             "{}, ratio {}\n",
+             dataset->name(), enhancer->spec(), n, args.step, camera && camera->has_distortion() ? "undistorted" : "as detected",
              args.cross_check ? "on" : "off", args.ratio < 1.0 ? fmt::format("{}", args.ratio) : std::string("off"));
-  fmt::print("{:<14} {:>9} {:>9} {:>13} {:>15} {:>15} {:>11}\n", "extractor", "features", "matches", "inliers mean",
-             "inliers median", "extract ms med", "ms mean");
+  fmt::print("{:<14} {:>9} {:>9} {:>13} {:>15} {:>9} {:>15} {:>11}\n", "extractor", "features", "matches",
+             "inliers mean", "inliers median", "coverage", "extract ms med", "ms mean");
   nlohmann::json out;
   out["dataset"] = args.dataset;
   out["frames"] = n;
   out["step"] = args.step;
+  out["enhancer"] = enhancer->spec();
   out["extractor_options"] = o.describe();
   for (size_t s = 0; s < sides.size(); ++s) {
     const Summary t = summarize(results[s].extract_ms), f = summarize(results[s].features),
-                  m = summarize(results[s].matches), in = summarize(results[s].inliers);
-    fmt::print("{:<14} {:>9.1f} {:>9.1f} {:>13.1f} {:>15.1f} {:>15.2f} {:>11.2f}\n", sides[s]->name(), f.mean, m.mean,
-               in.mean, in.median, t.median, t.mean);
+                  m = summarize(results[s].matches), in = summarize(results[s].inliers),
+                  cov = summarize(results[s].coverage);
+    fmt::print("{:<14} {:>9.1f} {:>9.1f} {:>13.1f} {:>15.1f} {:>9.2f} {:>15.2f} {:>11.2f}\n", sides[s]->name(), f.mean,
+               m.mean, in.mean, in.median, cov.mean, t.median, t.mean);
     out["extractors"].push_back({{"name", sides[s]->name()},
                                  {"features_mean", f.mean},
                                  {"matches_mean", m.mean},
                                  {"inliers_mean", in.mean},
                                  {"inliers_median", in.median},
+                                 {"coverage_mean", cov.mean},
                                  {"extract_ms_median", t.median},
                                  {"extract_ms_mean", t.mean}});
   }
@@ -230,6 +258,10 @@ RunFn setup(CLI::App& sub) {
   sub.add_option("--ratio", args->ratio, "Nearest/second-nearest ratio test of the matcher (1: off)")
       ->capture_default_str();
   sub.add_flag("!--no-cross-check", args->cross_check, "Do not require mutual nearest neighbours");
+  sub.add_option("--enhancer", args->enhancer,
+                 "Enhancer applied to every frame before both extractors (spec as for darkslam enhance)")
+      ->capture_default_str();
+  sub.add_option("--models", args->models, "Folder of the learned enhancers' weights (default: ../shared/models)");
   sub.add_option("--json", args->json, "Also write the figures to this JSON file");
   sub.add_flag("-q,--quiet", args->quiet, "No progress line");
   return [args] { return run(*args); };
