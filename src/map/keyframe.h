@@ -13,6 +13,8 @@
 
 #include "common/types.h"
 #include "feature/frame_features.h"
+#include "feature/matcher.h"
+#include "place/bow.h"
 #include "map/map_point.h"
 
 namespace darkslam::map {
@@ -62,6 +64,18 @@ class KeyFrame {
   // The first keyframe of a map is never removed.
   void set_bad();
 
+  // Bag of words of the descriptors and their feature vector (vocabulary node -> keypoint
+  // indices), set once by tracking before the keyframe is handed to mapping; empty without a
+  // vocabulary.
+  void set_bow(place::BowVector bow, feature::FeatureGroups groups) {
+    bow_ = std::move(bow);
+    bow_groups_ = std::move(groups);
+    has_bow_ = true;
+  }
+  bool has_bow() const { return has_bow_; }
+  const place::BowVector& bow() const { return bow_; }
+  const feature::FeatureGroups& bow_groups() const { return bow_groups_; }
+
   // Median depth of the observed points (scale normalization at initialization).
   double median_depth() const;
 
@@ -79,6 +93,9 @@ class KeyFrame {
   KeyFrame* parent_ = nullptr;
   std::set<KeyFrame*> children_;
   bool bad_ = false;
+  place::BowVector bow_;
+  feature::FeatureGroups bow_groups_;
+  bool has_bow_ = false;
 };
 
 using KeyFramePtr = std::shared_ptr<KeyFrame>;

@@ -2,11 +2,15 @@
 
 namespace darkslam::map {
 
-void Map::add_keyframe(const KeyFramePtr& kf) { keyframes_[kf->id()] = kf; }
+void Map::add_keyframe(const KeyFramePtr& kf) {
+  keyframes_[kf->id()] = kf;
+  if (database_ && kf->has_bow()) database_->add(kf->id(), kf->bow());
+}
 void Map::add_point(const MapPointPtr& p) { points_[p->id()] = p; }
 void Map::erase_keyframe(const KeyFrame* kf) {
   const auto it = keyframes_.find(kf->id());
   if (it == keyframes_.end()) return;
+  if (database_) database_->erase(kf->id());
   retired_keyframes_.push_back(it->second);
   keyframes_.erase(it);
 }

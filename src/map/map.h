@@ -18,18 +18,24 @@
 
 #include "map/keyframe.h"
 #include "map/map_point.h"
+#include "place/keyframe_database.h"
 
 namespace darkslam::map {
 
 class Map {
  public:
-  explicit Map(int id) : id_(id) {}
+  // n_words: the vocabulary's word count, 0 without a vocabulary (then there is no database).
+  explicit Map(int id, size_t n_words = 0)
+      : id_(id), database_(n_words > 0 ? std::make_unique<place::KeyframeDatabase>(n_words) : nullptr) {}
   int id() const { return id_; }
+  // Bag-of-words index of this map's keyframes (internally locked), or nullptr.
+  place::KeyframeDatabase* database() const { return database_.get(); }
   std::mutex& mutex() const { return mutex_; }
 
   uint64_t next_point_id() { return next_point_id_++; }
   uint64_t next_keyframe_id() { return next_keyframe_id_++; }
 
+  // A keyframe with its bag of words set also enters the database; erasing takes it out.
   void add_keyframe(const KeyFramePtr& kf);
   void add_point(const MapPointPtr& p);
   // The keyframe leaves the map but stays allocated (raw KeyFrame* links elsewhere, e.g. in a
@@ -50,6 +56,7 @@ class Map {
 
  private:
   int id_;
+  std::unique_ptr<place::KeyframeDatabase> database_;
   mutable std::mutex mutex_;
   std::atomic<uint64_t> next_point_id_{0};
   std::atomic<uint64_t> next_keyframe_id_{0};

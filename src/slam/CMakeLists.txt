@@ -1,3 +1,3 @@
 darkslam_module(slam
-  SOURCES options.cpp initializer.cpp map_search.cpp local_mapping.cpp tracking.cpp relocalizer.cpp system.cpp
-  DEPS darkslam::map darkslam::optimize darkslam::feature darkslam::geometry darkslam::io spdlog::spdlog Threads::Threads)
+  SOURCES options.cpp initializer.cpp map_search.cpp local_mapping.cpp tracking.cpp relocalizer.cpp place_recognition.cpp system.cpp
+  DEPS darkslam::map darkslam::place darkslam::optimize darkslam::feature darkslam::geometry darkslam::io spdlog::spdlog Threads::Threads)

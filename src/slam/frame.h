@@ -11,6 +11,7 @@
 #include "feature/frame_features.h"
 #include "map/keyframe.h"
 #include "map/map_point.h"
+#include "slam/place_recognition.h"
 
 namespace darkslam::slam {
 
@@ -22,6 +23,7 @@ struct Frame {
   std::vector<map::MapPointPtr> points;  // per keypoint; null when unmatched
   std::vector<bool> outlier;             // per keypoint; set by pose optimization
   map::KeyFramePtr reference_keyframe;
+  std::shared_ptr<const BowData> bow;  // computed on demand (reference tracking, relocalization)
 
   Frame() = default;
   Frame(size_t frame_index, int64_t stamp_ns, std::shared_ptr<const feature::FrameFeatures> f)

@@ -9,6 +9,10 @@ namespace darkslam::slam {
 SlamOptions SlamOptions::from(const io::Settings& s) {
   SlamOptions o;
   o.extractor = feature::OrbExtractorOptions::from(s);
+  // SLAM default: 3 candidates per quadtree node, strongest kept. On tum_fr1_rpy this gave all
+  // seeds CR-T 1.0 and ATE 2.0-2.8 cm against 0.80-1.0 and 3.0-4.5 cm with ORB-SLAM2's one per
+  // node (docs/benchmarks.md, "SLAM core"); spread-out weak corners do not survive fast rotation.
+  if (!s.has("ORBextractor.quadtreeOversample")) o.extractor.quadtree_oversample = kDefaultQuadtreeOversample;
   o.frame_rate_hz = s.number_or("Camera.fps", o.frame_rate_hz);
   if (!(o.frame_rate_hz > 0)) o.frame_rate_hz = 30.0;
   o.init_features_factor = s.integer_or("DarkSLAM.init.featuresFactor", o.init_features_factor);
@@ -23,6 +27,7 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.keyframe_ref_ratio = s.number_or("DarkSLAM.keyframe.refRatio", o.keyframe_ref_ratio);
   o.lost_seconds_before_new_map = s.number_or("DarkSLAM.tracking.lostSecondsBeforeNewMap", o.lost_seconds_before_new_map);
   o.local_ba_iterations = s.integer_or("DarkSLAM.mapping.baIterations", o.local_ba_iterations);
+  o.vocabulary = s.string("DarkSLAM.vocabulary").value_or(o.vocabulary);
   if (o.init_features_factor < 1) throw Error("DarkSLAM.init.featuresFactor must be at least 1");
   if (o.init_max_frames < 1) throw Error("DarkSLAM.init.maxFrames must be at least 1");
   if (o.keyframe_ref_ratio <= 0 || o.keyframe_ref_ratio > 1) throw Error("DarkSLAM.keyframe.refRatio must be in (0, 1]");

@@ -11,6 +11,10 @@
 
 namespace darkslam::slam {
 
+// The SLAM system's default ORBextractor.quadtreeOversample (the extractor's own default is 1,
+// ORB-SLAM2's one corner per quadtree node).
+constexpr double kDefaultQuadtreeOversample = 3.0;
+
 struct SlamOptions {
   feature::OrbExtractorOptions extractor;  // ORBextractor.*
   // Initialization uses twice the features, as ORB-SLAM2's monocular mode does.
@@ -32,6 +36,9 @@ struct SlamOptions {
   bool local_mapping_thread = true;  // false: mapping runs inline (deterministic, for tests)
 
   uint64_t seed = 0;                 // RANSAC sampling
+  // Bag-of-words vocabulary (DarkSLAM.vocabulary): empty = default_vocabulary_path(),
+  // "none" = no vocabulary (brute-force relocalization, no loop closing).
+  std::string vocabulary;
 
   // Throws darkslam::Error (file:line via Settings) for invalid values.
   static SlamOptions from(const io::Settings& settings);

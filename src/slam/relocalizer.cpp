@@ -88,24 +88,38 @@ RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::Pin
     std::vector<feature::Match> matches;
   };
   std::vector<Candidate> candidates;
-  feature::FeatureGroups g2;
-  for (size_t i = 0; i < frame.size(); ++i) g2[0].push_back(static_cast<int>(i));
   feature::GroupMatchOptions go;
   go.nn_ratio = 0.75;
-  for (const auto& [id, kf] : map.keyframes()) {
-    if (kf->bad()) continue;
-    feature::FeatureGroups g1;
-    std::vector<uint8_t> usable(kf->size(), 0);
-    for (size_t i = 0; i < kf->size(); ++i) {
-      if (kf->point(i) && !kf->point(i)->bad()) usable[i] = 1, g1[0].push_back(static_cast<int>(i));
+  auto usable_points = [](const map::KeyFrame& kf) {
+    std::vector<uint8_t> usable(kf.size(), 0);
+    for (size_t i = 0; i < kf.size(); ++i) usable[i] = kf.point(i) && !kf.point(i)->bad();
+    return usable;
+  };
+  if (map.database() && frame.bow) {
+    for (const auto& kf : relocalization_candidates(map, frame.bow->bow)) {
+      if (!kf->has_bow()) continue;
+      const auto usable = usable_points(*kf);
+      auto m = feature::match_by_groups(kf->features(), kf->bow_groups(), *frame.features, frame.bow->groups, go,
+                                        &usable, nullptr);
+      if (static_cast<int>(m.size()) >= kMinCandidateMatches) candidates.push_back({kf, std::move(m)});
     }
-    if (g1.empty()) continue;
-    auto m = feature::match_by_groups(kf->features(), g1, *frame.features, g2, go, &usable, nullptr);
-    if (static_cast<int>(m.size()) >= kMinCandidateMatches) candidates.push_back({kf, std::move(m)});
+  } else {
+    feature::FeatureGroups g2;
+    for (size_t i = 0; i < frame.size(); ++i) g2[0].push_back(static_cast<int>(i));
+    for (const auto& [id, kf] : map.keyframes()) {
+      if (kf->bad()) continue;
+      const auto usable = usable_points(*kf);
+      feature::FeatureGroups g1;
+      for (size_t i = 0; i < kf->size(); ++i)
+        if (usable[i]) g1[0].push_back(static_cast<int>(i));
+      if (g1.empty()) continue;
+      auto m = feature::match_by_groups(kf->features(), g1, *frame.features, g2, go, &usable, nullptr);
+      if (static_cast<int>(m.size()) >= kMinCandidateMatches) candidates.push_back({kf, std::move(m)});
+    }
+    std::sort(candidates.begin(), candidates.end(),
+              [](const auto& a, const auto& b) { return a.matches.size() > b.matches.size(); });
+    if (candidates.size() > kMaxCandidates) candidates.resize(kMaxCandidates);
   }
-  std::sort(candidates.begin(), candidates.end(),
-            [](const auto& a, const auto& b) { return a.matches.size() > b.matches.size(); });
-  if (candidates.size() > kMaxCandidates) candidates.resize(kMaxCandidates);
   if (candidates.empty()) {
     res.note = "relocalization: no keyframe shares enough matches";
     return res;

@@ -2,8 +2,9 @@
 // descriptor matches with their map points, PnP RANSAC, pose optimization and a guided search
 // for more matches; accepted with >= 50 inliers. The pose continues the same map.
 //
-// Candidates are the keyframes with the most descriptor matches; a bag-of-words keyframe
-// database will pick them faster once the vocabulary exists (place-recognition work).
+// Candidates come from the map's bag-of-words keyframe database, and matches from the shared
+// vocabulary nodes (frame.bow must be set). Without a vocabulary, every keyframe is a candidate
+// and matched by brute force (slower, same acceptance).
 #pragma once
 
 #include <string>

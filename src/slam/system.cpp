@@ -4,10 +4,27 @@
 
 #include "common/error.h"
 #include "common/timer.h"
+#include <spdlog/spdlog.h>
+#include "slam/place_recognition.h"
 
 namespace darkslam::slam {
 
 namespace {
+std::shared_ptr<const place::Vocabulary> load_vocabulary(const SlamOptions& o) {
+  if (o.vocabulary == "none") return nullptr;
+  std::filesystem::path path = o.vocabulary.empty() ? default_vocabulary_path() : std::filesystem::path(o.vocabulary);
+  if (path.empty()) {
+    spdlog::warn("no bag-of-words vocabulary found (set DarkSLAM.vocabulary or DARKSLAM_VOCAB): relocalization "
+                 "matches by brute force and loops are not closed");
+    return nullptr;
+  }
+  Stopwatch clock;
+  auto v = std::make_shared<const place::Vocabulary>(place::Vocabulary::load(path));
+  spdlog::info("vocabulary {} ({} words, k {}, L {}) loaded in {:.0f} ms", path.string(), v->n_words(), v->k(),
+               v->depth(), clock.elapsed_ms());
+  return v;
+}
+
 feature::OrbExtractorOptions init_options(const SlamOptions& o) {
   feature::OrbExtractorOptions e = o.extractor;
   e.n_features *= o.init_features_factor;
@@ -16,9 +33,13 @@ feature::OrbExtractorOptions init_options(const SlamOptions& o) {
 }  // namespace
 
 System::System(const geometry::PinholeCamera& camera, const SlamOptions& options)
-    : camera_(camera), options_(options), extractor_(options_.extractor), init_extractor_(init_options(options_)) {
+    : camera_(camera),
+      options_(options),
+      vocabulary_(load_vocabulary(options_)),
+      extractor_(options_.extractor),
+      init_extractor_(init_options(options_)) {
   mapping_ = std::make_unique<LocalMapping>(options_, camera_);
-  tracking_ = std::make_unique<Tracking>(options_, camera_, *mapping_);
+  tracking_ = std::make_unique<Tracking>(options_, camera_, *mapping_, vocabulary_);
   mapping_->start();
 }
 

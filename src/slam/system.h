@@ -11,6 +11,7 @@
 #include "feature/orb_extractor.h"
 #include "geometry/camera.h"
 #include "io/trajectory.h"
+#include "place/vocabulary.h"
 #include "slam/local_mapping.h"
 #include "slam/options.h"
 #include "slam/tracking.h"
@@ -49,10 +50,13 @@ class System {
   size_t n_maps() const { return tracking_->maps().size(); }
   MappingStats mapping_stats() const { return mapping_->stats(); }
   std::optional<size_t> first_initialized_frame() const { return tracking_->first_initialized_frame(); }
+  // The vocabulary in use (nullptr: none).
+  const std::shared_ptr<const place::Vocabulary>& vocabulary() const { return vocabulary_; }
 
  private:
   geometry::PinholeCamera camera_;
   SlamOptions options_;
+  std::shared_ptr<const place::Vocabulary> vocabulary_;
   feature::OrbExtractor extractor_;
   feature::OrbExtractor init_extractor_;
   std::unique_ptr<LocalMapping> mapping_;

@@ -19,8 +19,13 @@ namespace {
 optimize::PinholeIntrinsics intrinsics(const geometry::PinholeCamera& c) { return {c.fx(), c.fy(), c.cx(), c.cy()}; }
 }  // namespace
 
-Tracking::Tracking(const SlamOptions& options, const geometry::PinholeCamera& camera, LocalMapping& mapping)
-    : options_(options), camera_(camera), mapping_(mapping), initializer_(options, camera) {
+Tracking::Tracking(const SlamOptions& options, const geometry::PinholeCamera& camera, LocalMapping& mapping,
+                   std::shared_ptr<const place::Vocabulary> vocabulary)
+    : options_(options),
+      camera_(camera),
+      mapping_(mapping),
+      vocabulary_(std::move(vocabulary)),
+      initializer_(options, camera) {
   start_new_map("start");
 }
 
@@ -29,7 +34,7 @@ void Tracking::start_new_map(const std::string& why) {
   if (map_ && map_->n_keyframes() == 0) {
     // Nothing was built in the current map: reuse it rather than count an empty map.
   } else {
-    map_ = std::make_shared<map::Map>(id);
+    map_ = std::make_shared<map::Map>(id, vocabulary_ ? vocabulary_->n_words() : 0);
     maps_.push_back(map_);
   }
   mapping_.set_map(map_);
@@ -49,6 +54,7 @@ TrackOutcome Tracking::track(Frame frame) {
   TrackOutcome out;
   if (state_ == io::TrackingState::Lost) {
     RelocalizationResult reloc;
+    ensure_bow(frame);
     {
       std::lock_guard lock(map_->mutex());
       if (map_->n_keyframes() > 5) reloc = relocalize(frame, *map_, camera_, options_);
@@ -142,6 +148,9 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   auto kf0 = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), ref.index, ref.t_ns, ref.features, SE3());
   auto kf1 = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), frame.index, frame.t_ns, frame.features,
                                              init.two_view.T_c2_c1);
+  Frame ref_copy = ref;
+  set_keyframe_bow(*kf0, ref_copy);
+  set_keyframe_bow(*kf1, frame);
   std::vector<map::MapPointPtr> points;
   {
     std::lock_guard lock(map_->mutex());
@@ -290,16 +299,23 @@ bool Tracking::track_reference_keyframe(Frame& frame) {
   if (!reference_kf_ || reference_kf_->bad()) return false;
   frame.clear_matches();
   const auto& kf = *reference_kf_;
-  // Without a vocabulary every usable feature is in one group (bag-of-words matching plugs in here).
-  feature::FeatureGroups g1, g2;
+  // With a vocabulary, candidates share a vocabulary node (ORB-SLAM2's SearchByBoW); without one
+  // every usable feature is in one group.
   std::vector<uint8_t> usable1(kf.size(), 0);
-  for (size_t i = 0; i < kf.size(); ++i) {
-    if (kf.point(i) && !kf.point(i)->bad()) usable1[i] = 1, g1[0].push_back(static_cast<int>(i));
-  }
-  for (size_t i = 0; i < frame.size(); ++i) g2[0].push_back(static_cast<int>(i));
+  for (size_t i = 0; i < kf.size(); ++i) usable1[i] = kf.point(i) && !kf.point(i)->bad();
   feature::GroupMatchOptions go;
   go.nn_ratio = 0.7;
-  const auto matches = feature::match_by_groups(kf.features(), g1, *frame.features, g2, go, &usable1, nullptr);
+  std::vector<feature::Match> matches;
+  if (kf.has_bow() && ensure_bow(frame)) {
+    matches = feature::match_by_groups(kf.features(), kf.bow_groups(), *frame.features, frame.bow->groups, go,
+                                       &usable1, nullptr);
+  } else {
+    feature::FeatureGroups g1, g2;
+    for (size_t i = 0; i < kf.size(); ++i)
+      if (usable1[i]) g1[0].push_back(static_cast<int>(i));
+    for (size_t i = 0; i < frame.size(); ++i) g2[0].push_back(static_cast<int>(i));
+    matches = feature::match_by_groups(kf.features(), g1, *frame.features, g2, go, &usable1, nullptr);
+  }
   spdlog::debug("frame {}: reference keyframe {} gives {} matches", frame.index, kf.id(), matches.size());
   if (matches.size() < 15) return false;
   for (const auto& m : matches) frame.points[static_cast<size_t>(m.i2)] = kf.point(static_cast<size_t>(m.i1));
@@ -441,11 +457,23 @@ void Tracking::create_keyframe(Frame& frame) {
     for (size_t i = 0; i < frame.size(); ++i)
       if (frame.points[i] && !frame.outlier[i] && !frame.points[i]->bad()) kf->set_point(i, frame.points[i]);
   }
+  set_keyframe_bow(*kf, frame);
   reference_kf_ = kf;
   frame.reference_keyframe = kf;
   last_kf_ = kf;
   last_kf_frame_ = frame.index;
   mapping_.insert_keyframe(kf);
+}
+
+bool Tracking::ensure_bow(Frame& frame) const {
+  if (!vocabulary_) return false;
+  if (!frame.bow) frame.bow = std::make_shared<const BowData>(compute_bow(*vocabulary_, frame.features->descriptors));
+  return true;
+}
+
+void Tracking::set_keyframe_bow(map::KeyFrame& kf, Frame& frame) const {
+  if (!ensure_bow(frame)) return;
+  kf.set_bow(frame.bow->bow, frame.bow->groups);
 }
 
 }  // namespace darkslam::slam

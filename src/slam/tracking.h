@@ -12,6 +12,7 @@
 #include "geometry/camera.h"
 #include "io/state_log.h"
 #include "map/map.h"
+#include "place/vocabulary.h"
 #include "slam/frame.h"
 #include "slam/initializer.h"
 #include "slam/local_mapping.h"
@@ -30,7 +31,9 @@ struct TrackOutcome {
 
 class Tracking {
  public:
-  Tracking(const SlamOptions& options, const geometry::PinholeCamera& camera, LocalMapping& mapping);
+  // vocabulary: nullptr for none (relocalization then matches by brute force).
+  Tracking(const SlamOptions& options, const geometry::PinholeCamera& camera, LocalMapping& mapping,
+           std::shared_ptr<const place::Vocabulary> vocabulary);
 
   // True while the next frame should be extracted with the initialization extractor.
   bool initializing() const { return state_ == io::TrackingState::NotInitialized; }
@@ -53,10 +56,15 @@ class Tracking {
   bool need_new_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);
   void start_new_map(const std::string& why);
+  // Computes frame.bow once; false without a vocabulary.
+  bool ensure_bow(Frame& frame) const;
+  // Sets the keyframe's bag of words (before it enters the map) when there is a vocabulary.
+  void set_keyframe_bow(map::KeyFrame& kf, Frame& frame) const;
 
   const SlamOptions& options_;
   const geometry::PinholeCamera& camera_;
   LocalMapping& mapping_;
+  std::shared_ptr<const place::Vocabulary> vocabulary_;
   Initializer initializer_;
 
   io::TrackingState state_ = io::TrackingState::NotInitialized;
