@@ -100,9 +100,6 @@ PlotInput plot_input(const io::Trajectory& est, const io::Trajectory& gt, const 
 
 void write_plot(const fs::path& png, const PlotInput& input) {
   if (input.gt.empty() || input.est_aligned.empty()) fail("plot: nothing to draw (empty trajectory)");
-  if (!gnuplot_available()) {
-    fail("cannot write the plot {}: gnuplot not found on PATH (Debian: apt-get install gnuplot-nox)", png.string());
-  }
   // The two axes along which the ground truth spreads most make the top view.
   Vec3 lo = input.gt.front().T_w_c.translation(), hi = lo;
   for (const auto& p : input.gt) {
@@ -142,29 +139,34 @@ void write_plot(const fs::path& png, const PlotInput& input) {
     }
   }
 
+  std::string s;
+  s += "set encoding utf8\nset grid\nset key top left box opaque\n";
+  s += fmt::format("set multiplot layout 1,2 title {}\n", gp_string(input.title));
+  s += fmt::format("set title 'trajectory, {}-{} plane (largest spread)'\nset xlabel '{} (m)'\nset ylabel '{} (m)'\nset size ratio -1\n",
+                   names[axes[0]], names[axes[1]], names[axes[0]], names[axes[1]]);
+  s += fmt::format("plot {} using 1:2 with lines lw 2 lc rgb '#1a9850' title 'ground truth', "
+                   "{} using 1:2 with lines lw 1.5 lc rgb '#d73027' title 'estimate (aligned)'\n",
+                   gp_string(scratch.path() / "gt.dat"), gp_string(scratch.path() / "est.dat"));
+  s += "set size noratio\nset title 'error over time'\nset xlabel 'time since the first ground truth (s)'\n";
+  s += "set ylabel 'translation error (m)'\nset y2label 'orientation error (deg)'\nset ytics nomirror\nset y2tics\n";
+  s += fmt::format("set yrange [0:{:.9g}]\nset y2range [0:*]\n", 1.15 * max_error_m);
+  s += fmt::format("plot {} using 1:2 with lines lw 1.5 lc rgb '#d73027' title 'ATE (m)', "
+                   "{} using 1:3 axes x1y2 with lines lw 1 lc rgb '#4575b4' title 'AOE (deg)', "
+                   "{:.9g} with lines dt 2 lc rgb '#555555' title 'ATE threshold'\n",
+                   gp_string(scratch.path() / "err.dat"), gp_string(scratch.path() / "err.dat"), input.ate_threshold_m);
+  s += "unset multiplot\n";
+  run_gnuplot_png(png, s, 1400, 620);
+}
+
+std::string gnuplot_quoted(const std::string& text) { return gp_string(text); }
+
+void run_gnuplot_png(const fs::path& png, const std::string& body, int width_px, int height_px) {
+  if (!gnuplot_available()) {
+    fail("cannot write the plot {}: gnuplot not found on PATH (Debian: apt-get install gnuplot-nox)", png.string());
+  }
   if (png.has_parent_path()) io::ensure_directory(png.parent_path());
   const fs::path temp = io::AtomicFile::temp_path_for(png);
-  auto script = [&](const std::string& terminal) {
-    std::string s;
-    s += fmt::format("set terminal {} noenhanced size 1400,620\n", terminal);
-    s += fmt::format("set output {}\n", gp_string(temp));
-    s += "set encoding utf8\nset grid\nset key top left box opaque\n";
-    s += fmt::format("set multiplot layout 1,2 title {}\n", gp_string(input.title));
-    s += fmt::format("set title 'trajectory, {}-{} plane (largest spread)'\nset xlabel '{} (m)'\nset ylabel '{} (m)'\nset size ratio -1\n",
-                     names[axes[0]], names[axes[1]], names[axes[0]], names[axes[1]]);
-    s += fmt::format("plot {} using 1:2 with lines lw 2 lc rgb '#1a9850' title 'ground truth', "
-                     "{} using 1:2 with lines lw 1.5 lc rgb '#d73027' title 'estimate (aligned)'\n",
-                     gp_string(scratch.path() / "gt.dat"), gp_string(scratch.path() / "est.dat"));
-    s += "set size noratio\nset title 'error over time'\nset xlabel 'time since the first ground truth (s)'\n";
-    s += "set ylabel 'translation error (m)'\nset y2label 'orientation error (deg)'\nset ytics nomirror\nset y2tics\n";
-    s += fmt::format("set yrange [0:{:.9g}]\nset y2range [0:*]\n", 1.15 * max_error_m);
-    s += fmt::format("plot {} using 1:2 with lines lw 1.5 lc rgb '#d73027' title 'ATE (m)', "
-                     "{} using 1:3 axes x1y2 with lines lw 1 lc rgb '#4575b4' title 'AOE (deg)', "
-                     "{:.9g} with lines dt 2 lc rgb '#555555' title 'ATE threshold'\n",
-                     gp_string(scratch.path() / "err.dat"), gp_string(scratch.path() / "err.dat"), input.ate_threshold_m);
-    s += "unset multiplot\nset output\n";
-    return s;
-  };
+  ScratchDir scratch;
   std::string output;
   int status = -1;
   // pngcairo draws anti-aliased; the plain gd png terminal is the fallback.
@@ -172,7 +174,9 @@ void write_plot(const fs::path& png, const PlotInput& input) {
     const fs::path script_file = scratch.path() / "plot.gp";
     {
       std::ofstream out(script_file);
-      out << script(terminal);
+      out << fmt::format("set terminal {} noenhanced size {},{}\n", terminal, width_px, height_px);
+      out << fmt::format("set output {}\n", gp_string(temp));
+      out << body << "\nset output\n";
     }
     output.clear();
     status = run("gnuplot " + shell_quoted(script_file), output);

@@ -31,4 +31,12 @@ void write_plot(const std::filesystem::path& png, const PlotInput& input);
 // True when a gnuplot executable is on PATH.
 bool gnuplot_available();
 
+// Runs a gnuplot script that draws one PNG of width x height pixels (temporary name, then
+// rename). `body` is the script after the terminal and output settings; data inline as
+// datablocks or in files the caller keeps. Tries pngcairo, then the gd png terminal. Throws
+// darkslam::Error when gnuplot is missing or fails.
+void run_gnuplot_png(const std::filesystem::path& png, const std::string& body, int width_px, int height_px);
+// `text` as a gnuplot single-quoted string literal.
+std::string gnuplot_quoted(const std::string& text);
+
 }  // namespace darkslam::eval
