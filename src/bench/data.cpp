@@ -99,6 +99,10 @@ fs::path ensure_dark_benchmark(const std::string& level, const DataOptions& o) {
 }  // namespace
 
 std::vector<PreparedSequence> prepare_sequences(const Suite& suite, const DataOptions& o) {
+  // Given datasets are checked first: a typo must not wait for minutes of rendering.
+  for (const auto& s : suite.sequences) {
+    if (!s.dataset.empty()) io::open_dataset(s.dataset);
+  }
   std::vector<PreparedSequence> out;
   for (const auto& s : suite.sequences) {
     if (o.should_stop && o.should_stop()) throw Interrupted("interrupted while preparing the data");

@@ -1,0 +1,185 @@
+// Aggregation and the report on hand-made records: medians and min-max, failed runs counted,
+// the median run, Table I, CSV and JSON.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "bench/records.h"
+#include "bench/report.h"
+#include "common/error.h"
+
+using namespace darkslam;
+using namespace darkslam::bench;
+
+namespace {
+
+RunRecord ok_run(const std::string& seq, const std::string& enh, size_t run, double cr, std::optional<double> ate) {
+  RunRecord r;
+  r.sequence = seq;
+  r.group = "g";
+  r.level = seq == "s_dark" ? "dark" : seq;
+  r.enhancer = enh;
+  r.run = r.seed = run;
+  r.folder = "runs/" + seq + "/" + enh + "/run_" + std::to_string(run);
+  r.status = RunStatus::Ok;
+  r.exit_code = 0;
+  r.detail = "exit 0";
+  r.cr = cr;
+  r.cr_t = cr;
+  r.ate_rmse_m = ate;
+  if (cr > 0) r.c_ate_rmse_m = ate;
+  r.tracked_fraction = cr;
+  r.init_time_s = 1.0 + static_cast<double>(run);
+  r.ms.enhance = 1.0;
+  r.ms.extract = 10.0;
+  r.ms.track = 5.0 + static_cast<double>(run);
+  r.ms.total = 16.0 + static_cast<double>(run);
+  r.est_poses = 100;
+  return r;
+}
+
+RunRecord bad_run(const std::string& seq, const std::string& enh, size_t run, RunStatus status) {
+  RunRecord r;
+  r.sequence = seq;
+  r.group = "g";
+  r.level = seq;
+  r.enhancer = enh;
+  r.run = r.seed = run;
+  r.status = status;
+  r.detail = status == RunStatus::Crashed ? "killed by SIGSEGV (Segmentation fault)" : "timed out after 10.0 s";
+  r.signal = status == RunStatus::Crashed ? std::optional<int>(11) : std::nullopt;
+  return r;
+}
+
+// Five runs of (s_dark, none): CR 0.2, 0.9, 0.5, a crash and a timeout; two of (s_dark, sci).
+std::vector<RunRecord> hand_made() {
+  return {ok_run("s_dark", "none", 1, 0.2, 0.05),         ok_run("s_dark", "none", 2, 0.9, 0.01),
+          ok_run("s_dark", "none", 3, 0.5, 0.03),         bad_run("s_dark", "none", 4, RunStatus::Crashed),
+          bad_run("s_dark", "none", 5, RunStatus::Timeout), ok_run("s_dark", "sci:medium", 1, 0.7, 0.02),
+          ok_run("s_dark", "sci:medium", 2, 0.0, std::nullopt)};
+}
+
+}  // namespace
+
+TEST(Report, RangeIsNumpysMedianWithMinAndMax) {
+  EXPECT_FALSE(range_of({}).has_value());
+  const auto odd = range_of({3.0, 1.0, 2.0});
+  EXPECT_DOUBLE_EQ(odd->median, 2.0);
+  EXPECT_DOUBLE_EQ(odd->min, 1.0);
+  EXPECT_DOUBLE_EQ(odd->max, 3.0);
+  EXPECT_EQ(odd->n, 3u);
+  EXPECT_DOUBLE_EQ(range_of({4.0, 1.0, 2.0, 3.0})->median, 2.5);
+}
+
+TEST(Report, AggregatesMediansAndMinMaxCountingFailuresAsZero) {
+  const auto records = hand_made();
+  const auto cells = aggregate(records, {"s_dark", "s_lit"}, {"none", "sci:medium"});
+  ASSERT_EQ(cells.size(), 4u);
+  const Cell& c = cells[0];
+  EXPECT_EQ(c.sequence, "s_dark");
+  EXPECT_EQ(c.enhancer, "none");
+  EXPECT_EQ(c.runs, 5u);
+  EXPECT_EQ(c.ok, 3u);
+  EXPECT_EQ(c.crashed, 1u);
+  EXPECT_EQ(c.timeout, 1u);
+  // CR over 0, 0, 0.2, 0.5, 0.9: the crash and the timeout count 0.
+  ASSERT_TRUE(c.cr);
+  EXPECT_EQ(c.cr->n, 5u);
+  EXPECT_DOUBLE_EQ(c.cr->median, 0.2);
+  EXPECT_DOUBLE_EQ(c.cr->min, 0.0);
+  EXPECT_DOUBLE_EQ(c.cr->max, 0.9);
+  // ATE only over the three runs that have one.
+  ASSERT_TRUE(c.ate_m);
+  EXPECT_EQ(c.ate_m->n, 3u);
+  EXPECT_DOUBLE_EQ(c.ate_m->median, 0.03);
+  EXPECT_DOUBLE_EQ(c.ate_m->min, 0.01);
+  EXPECT_DOUBLE_EQ(c.ate_m->max, 0.05);
+  EXPECT_DOUBLE_EQ(c.init_s->median, 3.0);
+  EXPECT_DOUBLE_EQ(*c.ms_total, 18.0);  // runs 1-3: 17, 18, 19
+  EXPECT_DOUBLE_EQ(*c.ms_extract, 10.0);
+  // The median run by CR among those with an ATE: 0.2, 0.5, 0.9 -> the run with 0.5.
+  ASSERT_TRUE(c.median_run);
+  EXPECT_EQ(records[*c.median_run].run, 3u);
+
+  const Cell& sci = cells[1];
+  EXPECT_EQ(sci.runs, 2u);
+  EXPECT_DOUBLE_EQ(sci.cr->median, 0.35);
+  EXPECT_EQ(sci.ate_m->n, 1u);
+  EXPECT_EQ(sci.c_ate_m->n, 1u);
+  ASSERT_TRUE(sci.median_run);
+  EXPECT_EQ(records[*sci.median_run].run, 1u);
+
+  EXPECT_EQ(cells[2].runs, 0u);  // s_lit: no records
+  EXPECT_FALSE(cells[2].cr.has_value());
+  EXPECT_FALSE(cells[2].median_run.has_value());
+}
+
+TEST(Report, HasTableIAndTheLevelTables) {
+  const auto records = hand_made();
+  std::vector<MatchRecord> matches(2);
+  matches[0].sequence = matches[1].sequence = "s_dark";
+  matches[0].enhancer = "none";
+  matches[1].enhancer = "sci:medium";
+  matches[0].status = RunStatus::Ok;
+  matches[0].mean_inliers = 123.44;
+  matches[1].status = RunStatus::Crashed;
+  ReportContext ctx;
+  ctx.suite = "test";
+  ctx.command_line = "darkslam bench --suite test";
+  ctx.sequences = {{"s_dark", "g", "dark", "/d", "Sim(3)", 10}};
+  ctx.enhancers = {"none", "sci:medium"};
+  ctx.runs_per_cell = 5;
+  ctx.planned_runs = 10;
+  ctx.planned_matches = 2;
+  const auto cells = aggregate(records, {"s_dark"}, ctx.enhancers);
+  const std::string md = format_report(ctx, records, matches, cells);
+  EXPECT_NE(md.find("## Table I: feature matches"), std::string::npos) << md;
+  EXPECT_NE(md.find("| sequence | none | sci:medium |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| s_dark (dark) | 123.4 | crashed |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| s_dark (dark) | 0.20 (0.00–0.90) †2 | 0.35 (0.00–0.70) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| s_dark (dark) | 0.030 (0.010–0.050) [3/5] | 0.020 [1/2] |"), std::string::npos) << md;
+  EXPECT_NE(md.find("SLAM runs: 7 of 10 done (5 ok, 0 failed, 1 crashed, 1 timed out)"), std::string::npos) << md;
+  EXPECT_NE(md.find("| s_dark | none | 4 | crashed | killed by SIGSEGV"), std::string::npos) << md;
+  EXPECT_NE(md.find("| none | 1.00 | 10.00 | 7.00 | 18.00 | 3 |"), std::string::npos) << md;
+}
+
+TEST(Report, CsvHasOneRowPerRunWithItsStatus) {
+  const auto records = hand_made();
+  const std::string csv = runs_csv(records);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8);  // header + 7 runs
+  EXPECT_EQ(csv.rfind("sequence,group,level,enhancer,run,seed,status,", 0), 0u);
+  EXPECT_NE(csv.find("s_dark,g,s_dark,none,4,4,crashed,,11,killed by SIGSEGV (Segmentation fault),"), std::string::npos)
+      << csv;
+  EXPECT_NE(csv.find("s_dark,g,s_dark,none,5,5,timeout,"), std::string::npos) << csv;
+}
+
+TEST(Report, RecordsRoundTripThroughJson) {
+  const RunRecord r = hand_made()[0];
+  const RunRecord back = run_record_from_json(nlohmann::json::parse(to_json(r).dump()));
+  EXPECT_EQ(to_json(back), to_json(r));
+  const RunRecord crash = hand_made()[3];
+  EXPECT_EQ(to_json(run_record_from_json(nlohmann::json::parse(to_json(crash).dump()))), to_json(crash));
+  EXPECT_THROW(run_record_from_json(nlohmann::json::parse("{\"sequence\": \"x\"}")), Error);
+
+  MatchRecord m;
+  m.sequence = "s";
+  m.enhancer = "none";
+  m.status = RunStatus::Ok;
+  m.mean_inliers = 3.5;
+  EXPECT_EQ(to_json(match_record_from_json(nlohmann::json::parse(to_json(m).dump()))), to_json(m));
+}
+
+TEST(Report, ResultsJsonHoldsRunsMatchesAndCells) {
+  const auto records = hand_made();
+  ReportContext ctx;
+  ctx.suite = "test";
+  ctx.sequences = {{"s_dark", "g", "dark", "/d", "Sim(3)", 10}};
+  ctx.enhancers = {"none", "sci:medium"};
+  const auto cells = aggregate(records, {"s_dark"}, ctx.enhancers);
+  const auto j = results_json(ctx, records, {}, cells);
+  EXPECT_EQ(j.at("runs").size(), 7u);
+  EXPECT_EQ(j.at("cells").size(), 2u);
+  EXPECT_DOUBLE_EQ(j.at("cells")[0].at("cr").at("median").get<double>(), 0.2);
+  EXPECT_EQ(j.at("cells")[0].at("median_run").get<int>(), 3);
+  EXPECT_EQ(j.at("runs")[3].at("status").get<std::string>(), "crashed");
+}
