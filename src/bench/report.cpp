@@ -217,7 +217,7 @@ std::string format_report(const ReportContext& ctx, const std::vector<RunRecord>
     const size_t n = r ? r->n : 0;
     return n < c.runs ? fmt::format(" [{}/{}]", n, c.runs) : std::string();
   };
-  metric_table("Correct Rate (CR)", fmt::format("{} runs per cell.", ctx.runs_per_cell),
+  metric_table("Correct Rate (CR)", fmt::format("{} run{} per cell.", ctx.runs_per_cell, ctx.runs_per_cell == 1 ? "" : "s"),
                [&](const Cell& c) { return format_range(c.cr, 2) + failures(c); });
   metric_table("CR-T", "Correct time over the time from the first estimate.",
                [&](const Cell& c) { return format_range(c.cr_t, 2) + failures(c); });

@@ -330,7 +330,7 @@ BenchSummary run_bench(const Suite& suite, const BenchOptions& o) {
       if (std::find(groups.begin(), groups.end(), p.sequence.group) == groups.end()) groups.push_back(p.sequence.group);
     for (const auto& g : groups) {
       LevelPlotInput in;
-      in.title = fmt::format("{}: Correct Rate per level ({} runs per cell)", g, suite.runs);
+      in.title = fmt::format("{}: Correct Rate per level ({} run{} per cell)", g, suite.runs, suite.runs == 1 ? "" : "s");
       for (const auto& p : sequences) {
         if (p.sequence.group != g) continue;
         in.sequences.push_back(p.sequence.name);
