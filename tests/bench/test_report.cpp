@@ -61,7 +61,7 @@ std::vector<RunRecord> hand_made() {
 
 }  // namespace
 
-TEST(Report, RangeIsNumpysMedianWithMinAndMax) {
+TEST(BenchReport, RangeIsNumpysMedianWithMinAndMax) {
   EXPECT_FALSE(range_of({}).has_value());
   const auto odd = range_of({3.0, 1.0, 2.0});
   EXPECT_DOUBLE_EQ(odd->median, 2.0);
@@ -71,7 +71,7 @@ TEST(Report, RangeIsNumpysMedianWithMinAndMax) {
   EXPECT_DOUBLE_EQ(range_of({4.0, 1.0, 2.0, 3.0})->median, 2.5);
 }
 
-TEST(Report, AggregatesMediansAndMinMaxCountingFailuresAsZero) {
+TEST(BenchReport, AggregatesMediansAndMinMaxCountingFailuresAsZero) {
   const auto records = hand_made();
   const auto cells = aggregate(records, {"s_dark", "s_lit"}, {"none", "sci:medium"});
   ASSERT_EQ(cells.size(), 4u);
@@ -114,7 +114,7 @@ TEST(Report, AggregatesMediansAndMinMaxCountingFailuresAsZero) {
   EXPECT_FALSE(cells[2].median_run.has_value());
 }
 
-TEST(Report, HasTableIAndTheLevelTables) {
+TEST(BenchReport, HasTableIAndTheLevelTables) {
   const auto records = hand_made();
   std::vector<MatchRecord> matches(2);
   matches[0].sequence = matches[1].sequence = "s_dark";
@@ -143,7 +143,7 @@ TEST(Report, HasTableIAndTheLevelTables) {
   EXPECT_NE(md.find("| none | 1.00 | 10.00 | 7.00 | 18.00 | 3 |"), std::string::npos) << md;
 }
 
-TEST(Report, CsvHasOneRowPerRunWithItsStatus) {
+TEST(BenchReport, CsvHasOneRowPerRunWithItsStatus) {
   const auto records = hand_made();
   const std::string csv = runs_csv(records);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8);  // header + 7 runs
@@ -153,7 +153,7 @@ TEST(Report, CsvHasOneRowPerRunWithItsStatus) {
   EXPECT_NE(csv.find("s_dark,g,s_dark,none,5,5,timeout,"), std::string::npos) << csv;
 }
 
-TEST(Report, RecordsRoundTripThroughJson) {
+TEST(BenchReport, RecordsRoundTripThroughJson) {
   const RunRecord r = hand_made()[0];
   const RunRecord back = run_record_from_json(nlohmann::json::parse(to_json(r).dump()));
   EXPECT_EQ(to_json(back), to_json(r));
@@ -169,7 +169,7 @@ TEST(Report, RecordsRoundTripThroughJson) {
   EXPECT_EQ(to_json(match_record_from_json(nlohmann::json::parse(to_json(m).dump()))), to_json(m));
 }
 
-TEST(Report, ResultsJsonHoldsRunsMatchesAndCells) {
+TEST(BenchReport, ResultsJsonHoldsRunsMatchesAndCells) {
   const auto records = hand_made();
   ReportContext ctx;
   ctx.suite = "test";

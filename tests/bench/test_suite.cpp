@@ -32,7 +32,7 @@ const char* kMinimal =
 
 }  // namespace
 
-TEST(Suite, PaperSuiteHasTheIssuesCells) {
+TEST(BenchSuite, PaperSuiteHasTheIssuesCells) {
   const Suite s = paper_suite("/shared");
   EXPECT_EQ(s.runs, 5u);
   EXPECT_EQ(s.enhancers, (std::vector<std::string>{"none", "gamma:2", "gamma:4", "hist", "clahe", "zerodce",
@@ -61,7 +61,7 @@ TEST(Suite, PaperSuiteHasTheIssuesCells) {
   EXPECT_NO_THROW(s.validate());
 }
 
-TEST(Suite, SmokeSuiteIsSmall) {
+TEST(BenchSuite, SmokeSuiteIsSmall) {
   const Suite s = smoke_suite();
   EXPECT_NO_THROW(s.validate());
   EXPECT_EQ(s.sequences.size(), 1u);
@@ -71,7 +71,7 @@ TEST(Suite, SmokeSuiteIsSmall) {
   EXPECT_GT(s.matching.max_frames, 0u);
 }
 
-TEST(Suite, ReadsEveryKeyOfAYamlFile) {
+TEST(BenchSuite, ReadsEveryKeyOfAYamlFile) {
   test::TempDir dir;
   test::write_file(dir / "suites" / "mine.yaml",
                    "name: mine\n"
@@ -141,7 +141,7 @@ TEST(Suite, ReadsEveryKeyOfAYamlFile) {
   EXPECT_DOUBLE_EQ(s.sequences[4].render->lux, 12.5);
 }
 
-TEST(Suite, ReadsJson) {
+TEST(BenchSuite, ReadsJson) {
   test::TempDir dir;
   test::write_file(dir / "s.json",
                    "{\n"
@@ -158,7 +158,7 @@ TEST(Suite, ReadsJson) {
   EXPECT_EQ(s.sequences[0].render->frames, 50);
 }
 
-TEST(Suite, AnUnknownKeyIsNamedWithItsLine) {
+TEST(BenchSuite, AnUnknownKeyIsNamedWithItsLine) {
   test::TempDir dir;
   EXPECT_EQ(load_error(dir, std::string(kMinimal) + "runz: 3\n"),
             (dir / "suite.yaml").string() + ":5: unknown key 'runz' in the suite (expected one of: name, sequences, "
@@ -174,7 +174,7 @@ TEST(Suite, AnUnknownKeyIsNamedWithItsLine) {
   EXPECT_NE(in_render.find("suite.yaml:6: unknown key 'fames' in render"), std::string::npos) << in_render;
 }
 
-TEST(Suite, BadValuesAreNamedWithTheirLine) {
+TEST(BenchSuite, BadValuesAreNamedWithTheirLine) {
   test::TempDir dir;
   struct Case {
     std::string text, expected;
@@ -208,7 +208,7 @@ TEST(Suite, BadValuesAreNamedWithTheirLine) {
   }
 }
 
-TEST(Suite, LoadSuiteKnowsTheBuiltInNamesAndFiles) {
+TEST(BenchSuite, LoadSuiteKnowsTheBuiltInNamesAndFiles) {
   EXPECT_EQ(load_suite("paper", "/s").name, "paper");
   EXPECT_EQ(load_suite("smoke", "/s").name, "smoke");
   try {
@@ -220,7 +220,7 @@ TEST(Suite, LoadSuiteKnowsTheBuiltInNamesAndFiles) {
   }
 }
 
-TEST(Suite, DatasetOverridesSelectByNameAndAddSpecs) {
+TEST(BenchSuite, DatasetOverridesSelectByNameAndAddSpecs) {
   Suite s = paper_suite("/shared");
   SuiteOverrides o;
   o.datasets = {"fr1_rpy_dark", "room_dark", "/data/my_seq", "/data/other/my_seq/"};
@@ -247,7 +247,7 @@ TEST(Suite, DatasetOverridesSelectByNameAndAddSpecs) {
   EXPECT_EQ(added.sequences.back().name, "x");
 }
 
-TEST(Suite, EnhancerOverridesSelectKnownAndAddOthers) {
+TEST(BenchSuite, EnhancerOverridesSelectKnownAndAddOthers) {
   Suite s = paper_suite("/shared");
   SuiteOverrides add;
   add.enhancers = {"onnx:/m/egan.onnx,preset=enlightengan"};
@@ -264,7 +264,7 @@ TEST(Suite, EnhancerOverridesSelectKnownAndAddOthers) {
   EXPECT_FALSE(t.matching.enabled);
 }
 
-TEST(Suite, MaxFramesOverrideReplacesEverySequencesLimit) {
+TEST(BenchSuite, MaxFramesOverrideReplacesEverySequencesLimit) {
   Suite s = smoke_suite();
   s.sequences[0].max_frames = 30;
   SuiteOverrides o;
@@ -274,7 +274,7 @@ TEST(Suite, MaxFramesOverrideReplacesEverySequencesLimit) {
   EXPECT_EQ(s.sequences[0].max_frames, 0u);
 }
 
-TEST(Suite, EnhancerSlugsAreFolderNames) {
+TEST(BenchSuite, EnhancerSlugsAreFolderNames) {
   EXPECT_EQ(enhancer_slug("gamma:2"), "gamma_2");
   EXPECT_EQ(enhancer_slug("clahe:clip=2,tiles=8"), "clahe_clip=2_tiles=8");
   EXPECT_EQ(enhancer_slug("sci:medium+denoise=bilateral"), "sci_medium_denoise=bilateral");
@@ -285,7 +285,7 @@ TEST(Suite, EnhancerSlugsAreFolderNames) {
   EXPECT_EQ(a.find('/'), std::string::npos);
 }
 
-TEST(Suite, ValidateRejectsBrokenSuites) {
+TEST(BenchSuite, ValidateRejectsBrokenSuites) {
   Suite s = smoke_suite();
   s.sequences.push_back(s.sequences[0]);
   EXPECT_THROW(s.validate(), Error);  // duplicate name
