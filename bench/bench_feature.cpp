@@ -54,6 +54,8 @@ bool have_frames(benchmark::State& state) {
   return true;
 }
 
+void BM_Orb_OpenCV(benchmark::State& state);
+
 void run_ours(benchmark::State& state, feature::OrbExtractorOptions options) {
   if (!have_frames(state)) return;
   feature::OrbExtractor extractor(options);
@@ -74,10 +76,23 @@ void BM_Orb_OursSerial(benchmark::State& state) {
   o.parallel = false;
   run_ours(state, o);
 }
-void BM_Orb_OursOpenCVDescriptor(benchmark::State& state) {
+void BM_Orb_OursBuiltinDescriptor(benchmark::State& state) {
   feature::OrbExtractorOptions o;
-  o.descriptor = feature::DescriptorBackend::OpenCV;
+  o.descriptor = feature::DescriptorBackend::Builtin;
   run_ours(state, o);
+}
+void BM_Orb_OursSerialBuiltinDescriptor(benchmark::State& state) {
+  feature::OrbExtractorOptions o;
+  o.descriptor = feature::DescriptorBackend::Builtin;
+  o.parallel = false;
+  run_ours(state, o);
+}
+// cv::ORB in one thread, for comparison with the serial variants.
+void BM_Orb_OpenCVSerial(benchmark::State& state) {
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  BM_Orb_OpenCV(state);
+  cv::setNumThreads(threads);
 }
 void BM_Orb_OursAdaptive(benchmark::State& state) {
   feature::OrbExtractorOptions o;
@@ -100,6 +115,22 @@ void BM_Orb_OpenCV(benchmark::State& state) {
   state.counters["features"] = static_cast<double>(total) / static_cast<double>(state.iterations());
 }
 
+// Frames 100 and 101, for the matcher benchmarks.
+const std::vector<cv::Mat>& consecutive_frames() {
+  static const std::vector<cv::Mat> images = [] {
+    std::vector<cv::Mat> out;
+    const fs::path dir = shared_dir() / "data" / "tum_fr1_rpy" / "rgb";
+    std::vector<fs::path> files;
+    if (fs::is_directory(dir)) {
+      for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (size_t i = 100; i < files.size() && out.size() < 2; ++i) out.push_back(cv::imread(files[i].string(), cv::IMREAD_GRAYSCALE));
+    return out;
+  }();
+  return images;
+}
+
 // Features of two consecutive frames, for the matcher benchmarks.
 struct FramePair {
   feature::FrameFeatures f1, f2;
@@ -111,7 +142,7 @@ const FramePair& frame_pair() {
     for (int k = 0; k < 2; ++k) {
       std::vector<cv::KeyPoint> kps;
       cv::Mat d;
-      extractor.extract(frames()[static_cast<size_t>(k)], kps, d);
+      extractor.extract(consecutive_frames()[static_cast<size_t>(k)], kps, d);
       auto f = feature::FrameFeatures::build_undistorted(kps, d, extractor.levels(), {0, 640, 0, 480});
       (k == 0 ? p.f1 : p.f2) = std::move(f);
     }
@@ -171,7 +202,9 @@ BENCHMARK(BM_Match_Epipolar1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_Ours)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OpenCV)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursSerial)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Orb_OursOpenCVDescriptor)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OursBuiltinDescriptor)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OursSerialBuiltinDescriptor)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OpenCVSerial)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursAdaptive)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

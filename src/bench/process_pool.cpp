@@ -158,8 +158,14 @@ size_t run_pool(const std::vector<ChildJob>& jobs, const PoolOptions& options,
       const size_t index = next++;
       ++ran;
       std::string error;
+      pid_t pid = -1;
       const Clock::time_point start = Clock::now();
-      const pid_t pid = spawn(jobs[index], error);
+      try {
+        if (options.before_start) options.before_start(index);
+        pid = spawn(jobs[index], error);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
       if (pid < 0) {
         ChildResult result;
         result.status = ChildStatus::SpawnFailed;

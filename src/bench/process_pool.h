@@ -55,6 +55,7 @@ struct PoolOptions {
   double kill_grace_s = 3.0;                       // SIGTERM, then SIGKILL after this
   double poll_interval_s = 0.02;
   std::function<bool()> should_stop;               // polled; true: launch nothing more, stop the running
+  std::function<void(size_t index)> before_start;  // about to launch (e.g. prepare its folder)
   std::function<void(size_t index)> on_start;      // a child was launched
 };
 

@@ -239,8 +239,9 @@ BenchSummary run_bench(const Suite& suite, const BenchOptions& o) {
   PoolOptions pool;
   pool.jobs = o.jobs;
   pool.should_stop = o.should_stop;
-  // Stale outputs of an older attempt must never mix into a new one.
-  for (const auto& job : jobs) reset_folder(job.log_file.parent_path());
+  // Stale outputs of an older attempt must never mix into a new one; a folder is cleared when
+  // its job starts, so an interruption leaves the records of jobs not yet started alone.
+  pool.before_start = [&](size_t index) { reset_folder(jobs[index].log_file.parent_path()); };
   const size_t started = run_pool(jobs, pool, [&](size_t index, const ChildResult& child) {
     if (child.status == ChildStatus::Interrupted) return;  // no record: it runs again next time
     const JobRef& ref = refs[index];
