@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -39,7 +40,61 @@ struct RunArgs {
   size_t max_frames = 0;
   bool no_thread = false;
   bool quiet = false;
+  std::vector<std::string> blackout;  // "START:SECONDS" from the first frame
 };
+
+// A span of frames replaced by black images, as when the lights go out: the robustness test of
+// relocalization. Seconds from the first frame's timestamp.
+struct Blackout {
+  double start_s = 0;
+  double end_s = 0;
+};
+
+// "START:SECONDS" -> Blackout; an empty string when valid, else what is wrong (CLI11 validator).
+std::string parse_blackout(const std::string& text, Blackout* out) {
+  const auto colon = text.find(':');
+  double start = 0, duration = 0;
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument(text);
+    size_t n1 = 0, n2 = 0;
+    start = std::stod(text.substr(0, colon), &n1);
+    duration = std::stod(text.substr(colon + 1), &n2);
+    if (n1 != colon || n2 != text.size() - colon - 1) throw std::invalid_argument(text);
+  } catch (const std::exception&) {
+    return fmt::format("--blackout expects START:SECONDS (two numbers, e.g. 8:2), got '{}'", text);
+  }
+  if (!(start >= 0) || !(duration > 0)) return fmt::format("--blackout {}: START must be >= 0 and SECONDS > 0", text);
+  if (out) *out = {start, start + duration};
+  return {};
+}
+
+// How tracking came back after a blackout: frames after the light returned until the first
+// tracked frame, and whether that frame is in the map tracked before the blackout.
+nlohmann::json blackout_recovery(const Blackout& b, const std::vector<io::FrameStateRecord>& states, int64_t t0_ns) {
+  auto rel_s = [&](int64_t t_ns) { return static_cast<double>(t_ns - t0_ns) * 1e-9; };
+  std::optional<int> map_before, map_after;
+  std::optional<size_t> frames_to_resume;
+  size_t after = 0;
+  for (const auto& st : states) {
+    const double t = rel_s(st.t_ns);
+    if (t < b.start_s) {
+      if (st.state == io::TrackingState::Ok) map_before = st.map_id;
+    } else if (t >= b.end_s) {
+      if (st.state == io::TrackingState::Ok) {
+        frames_to_resume = after;
+        map_after = st.map_id;
+        break;
+      }
+      ++after;
+    }
+  }
+  nlohmann::json j = {{"start_s", b.start_s}, {"end_s", b.end_s}};
+  j["map_before"] = map_before ? nlohmann::json(*map_before) : nlohmann::json(nullptr);
+  j["frames_to_resume"] = frames_to_resume ? nlohmann::json(*frames_to_resume) : nlohmann::json(nullptr);
+  j["map_after"] = map_after ? nlohmann::json(*map_after) : nlohmann::json(nullptr);
+  j["same_map"] = map_before && map_after && *map_before == *map_after;
+  return j;
+}
 
 nlohmann::json timing_json(const std::vector<double>& ms) {
   const Summary s = summarize(ms);
@@ -51,6 +106,9 @@ int run(const RunArgs& a) {
   dopt.fps = a.fps;
   dopt.color = io::ColorMode::AsIs;
   auto dataset = io::open_dataset(a.dataset, dopt);
+  std::vector<Blackout> blackouts(a.blackout.size());
+  for (size_t i = 0; i < a.blackout.size(); ++i) parse_blackout(a.blackout[i], &blackouts[i]);  // validated by CLI11
+  size_t n_blacked_out = 0;
 
   io::Settings settings;
   if (!a.config.empty()) settings = io::Settings::load(a.config);
@@ -102,6 +160,11 @@ int run(const RunArgs& a) {
         ++n_dropped;
         continue;
       }
+    }
+    const double rel_s = static_cast<double>(frame->t_ns - *first_t_ns) * 1e-9;
+    if (std::any_of(blackouts.begin(), blackouts.end(), [&](const Blackout& b) { return rel_s >= b.start_s && rel_s < b.end_s; })) {
+      frame->image = cv::Mat::zeros(frame->image.size(), frame->image.type());
+      ++n_blacked_out;
     }
     Stopwatch total;
     enhancer->apply(frame->image, enhanced);
@@ -166,6 +229,11 @@ int run(const RunArgs& a) {
                     {"track", timing_json(t_track)},
                     {"total", timing_json(t_total)},
                     {"local_ba", timing_json(ms.local_ba_ms)}};
+  if (!blackouts.empty()) {
+    j["frames_blacked_out"] = n_blacked_out;
+    j["blackouts"] = nlohmann::json::array();
+    for (const auto& b : blackouts) j["blackouts"].push_back(blackout_recovery(b, states, *first_t_ns));
+  }
   j["mapping"] = {{"keyframes_processed", ms.keyframes_processed},
                   {"points_created", ms.points_created},
                   {"points_culled", ms.points_culled},
@@ -178,6 +246,15 @@ int run(const RunArgs& a) {
              m.points);
   fmt::print("ms per frame (median): enhance {:.2f}, extract {:.2f}, track {:.2f}, total {:.2f}\n",
              summarize(t_enhance).median, summarize(t_extract).median, summarize(t_track).median, total.median);
+  if (j.contains("blackouts")) {
+    for (const auto& b : j["blackouts"]) {
+      fmt::print("blackout {:.2f}-{:.2f} s: {}\n", b["start_s"].get<double>(), b["end_s"].get<double>(),
+                 b["frames_to_resume"].is_null()
+                     ? std::string("tracking did not resume")
+                     : fmt::format("tracking resumed {} frames after the light returned, {}", b["frames_to_resume"].get<size_t>(),
+                                   b["same_map"].get<bool>() ? "in the same map" : "in another map"));
+    }
+  }
   fmt::print("wrote {}/trajectory.txt, states.txt, keyframes.txt, summary.json\n", out_dir.string());
   return 0;
 }
@@ -200,6 +277,11 @@ RunFn setup(CLI::App& sub) {
   sub.add_option("--max-frames", a->max_frames, "Stop after this many frames (0: all)")->capture_default_str();
   sub.add_flag("--no-mapping-thread", a->no_thread,
                "Run local mapping inline after each keyframe (slower, deterministic for a given seed)");
+  sub.add_option("--blackout", a->blackout,
+                 "START:SECONDS — replace the frames from START to START+SECONDS (seconds after the first frame) "
+                 "by black images, to test relocalization; repeatable. summary.json then reports, per blackout, the "
+                 "frames until tracking resumed and whether in the same map")
+      ->check(CLI::Validator([](std::string& v) { return parse_blackout(v, nullptr); }, "START:SECONDS"));
   sub.add_flag("-q,--quiet", a->quiet, "No progress line");
   return [a] { return run(*a); };
 }

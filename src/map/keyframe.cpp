@@ -43,7 +43,7 @@ void KeyFrame::erase_connection(KeyFrame* kf) {
 }
 
 void KeyFrame::update_connections() {
-  std::map<KeyFrame*, int> counter;
+  KeyFrameMap<int> counter;
   for (const auto& p : points_) {
     if (!p || p->bad()) continue;
     for (const auto& [kf, idx] : p->observations()) {
@@ -53,7 +53,7 @@ void KeyFrame::update_connections() {
   if (counter.empty()) return;
   KeyFrame* best = nullptr;
   int best_w = 0;
-  std::map<KeyFrame*, int> links;
+  KeyFrameMap<int> links;
   for (const auto& [kf, w] : counter) {
     if (w > best_w || (w == best_w && best && kf->id() < best->id())) best = kf, best_w = w;
     if (w >= kMinCovisibilityWeight) links[kf] = w;
@@ -108,7 +108,7 @@ void KeyFrame::set_bad() {
   // Children join the tree again through their best covisible keyframe that is still in it,
   // else through this keyframe's parent (keeps the spanning tree connected).
   KeyFrame* grand = parent_;
-  for (KeyFrame* child : std::set<KeyFrame*>(children_)) {
+  for (KeyFrame* child : KeyFrameSet(children_)) {
     KeyFrame* new_parent = grand;
     for (KeyFrame* cand : child->best_covisibles(10)) {
       if (cand != this && !cand->bad() && cand->id() < child->id()) {
@@ -132,4 +132,8 @@ double KeyFrame::median_depth() const {
   return depths[depths.size() / 2];
 }
 
+}  // namespace darkslam::map
+
+namespace darkslam::map {
+bool KeyFrameOrder::operator()(const KeyFrame* a, const KeyFrame* b) const { return a->id() < b->id(); }
 }  // namespace darkslam::map

@@ -49,14 +49,14 @@ class KeyFrame {
   void update_connections();  // recount shared points, link with weight >= 15 (or the best one)
   void add_connection(KeyFrame* kf, int weight);
   void erase_connection(KeyFrame* kf);
-  const std::map<KeyFrame*, int>& connections() const { return connections_; }
+  const KeyFrameMap<int>& connections() const { return connections_; }
   std::vector<KeyFrame*> best_covisibles(size_t n) const;  // by decreasing weight
   std::vector<KeyFrame*> covisibles_with_weight(int min_weight) const;
   int weight(KeyFrame* kf) const;
 
   // Spanning tree.
   KeyFrame* parent() const { return parent_; }
-  const std::set<KeyFrame*>& children() const { return children_; }
+  const KeyFrameSet& children() const { return children_; }
   void set_parent(KeyFrame* parent);
 
   bool bad() const { return bad_; }
@@ -88,10 +88,10 @@ class KeyFrame {
   std::shared_ptr<const feature::FrameFeatures> features_;
   SE3 T_c_w_;
   std::vector<MapPointPtr> points_;
-  std::map<KeyFrame*, int> connections_;
+  KeyFrameMap<int> connections_;
   std::vector<std::pair<int, KeyFrame*>> ordered_;  // by decreasing weight
   KeyFrame* parent_ = nullptr;
-  std::set<KeyFrame*> children_;
+  KeyFrameSet children_;
   bool bad_ = false;
   place::BowVector bow_;
   feature::FeatureGroups bow_groups_;

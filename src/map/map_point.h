@@ -9,12 +9,23 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <set>
 
 #include "common/types.h"
 
 namespace darkslam::map {
 
 class KeyFrame;
+
+// Orders keyframes by id, so that iterating a container of keyframes (and every tie broken by
+// that order) is the same from run to run, whatever the heap addresses.
+struct KeyFrameOrder {
+  bool operator()(const KeyFrame* a, const KeyFrame* b) const;
+};
+template <class T>
+using KeyFrameMap = std::map<KeyFrame*, T, KeyFrameOrder>;
+using KeyFrameSet = std::set<KeyFrame*, KeyFrameOrder>;
+
 using Descriptor = std::array<uint8_t, 32>;
 
 class MapPoint {
@@ -28,7 +39,7 @@ class MapPoint {
   void set_position(const Vec3& p_w) { p_w_ = p_w; }
 
   // keyframe -> index of the keypoint observing this point
-  const std::map<KeyFrame*, size_t>& observations() const { return observations_; }
+  const KeyFrameMap<size_t>& observations() const { return observations_; }
   void add_observation(KeyFrame* kf, size_t index) { observations_[kf] = index; }
   void erase_observation(KeyFrame* kf);
   int n_observations() const { return static_cast<int>(observations_.size()); }
@@ -65,7 +76,7 @@ class MapPoint {
   uint64_t id_;
   uint64_t first_keyframe_id_;
   Vec3 p_w_;
-  std::map<KeyFrame*, size_t> observations_;
+  KeyFrameMap<size_t> observations_;
   Descriptor descriptor_{};
   Vec3 normal_ = Vec3::Zero();
   double min_distance_ = 0, max_distance_ = 0;

@@ -265,7 +265,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
 void LocalMapping::fuse_with_neighbours(map::KeyFrame& kf) {
   std::lock_guard lock(map_->mutex());
   std::vector<map::KeyFrame*> targets;
-  std::set<map::KeyFrame*> seen{&kf};
+  map::KeyFrameSet seen{&kf};
   for (map::KeyFrame* n : kf.best_covisibles(20)) {
     if (n->bad() || !seen.insert(n).second) continue;
     targets.push_back(n);
@@ -310,7 +310,7 @@ void LocalMapping::local_bundle_adjustment(map::KeyFrame& kf) {
   std::vector<std::pair<map::KeyFrame*, map::MapPoint*>> obs_refs;
   {
     std::lock_guard lock(map_->mutex());
-    std::map<map::KeyFrame*, size_t> kf_index;
+    map::KeyFrameMap<size_t> kf_index;
     auto add_kf = [&](map::KeyFrame* k, bool fixed) {
       kf_index[k] = kfs.size();
       kfs.push_back(k);

@@ -329,14 +329,14 @@ bool Tracking::track_reference_keyframe(Frame& frame) {
 void Tracking::update_local_map(const Frame& frame) {
   // Local keyframes: those that see the frame's points, plus their best neighbours, children
   // and parents (ORB-SLAM2's UpdateLocalKeyFrames), at most 80.
-  std::map<map::KeyFrame*, int> counter;
+  map::KeyFrameMap<int> counter;
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& p = frame.points[i];
     if (!p || p->bad()) continue;
     for (const auto& [kf, idx] : p->observations()) ++counter[kf];
   }
   if (counter.empty()) return;
-  std::set<map::KeyFrame*> chosen;
+  map::KeyFrameSet chosen;
   std::vector<map::KeyFrame*> order;
   map::KeyFrame* best = nullptr;
   int best_n = 0;

@@ -86,3 +86,46 @@ TEST(RunCli, BadInputIsAClearError) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("typo.yaml:1: Camera.fx: expected a number, got '5OO'"), std::string::npos) << r.output;
 }
+
+// The lights go out for 2 s: tracking is lost, then relocalizes in the same map within 10
+// frames (issue 7's relocalization criterion); with mapping inline, a seed gives the same run.
+TEST(RunCli, RelocalizesAfterABlackoutInTheSameMapAndIsDeterministic) {
+  DARKSLAM_REQUIRE_SHARED();
+  test::TempDir dir;
+  std::string traj[2];
+  for (int i = 0; i < 2; ++i) {
+    const fs::path out = dir / ("out" + std::to_string(i));
+    const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + tum() +
+                                     "/camera.yaml --out " + out.string() +
+                                     " --max-frames 300 --blackout 6:2 --no-mapping-thread --seed 1 -q");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("blackout 6.00-8.00 s: tracking resumed"), std::string::npos) << r.output;
+    const auto j = nlohmann::json::parse(io::read_file(out / "summary.json"));
+    ASSERT_EQ(j["blackouts"].size(), 1u);
+    const auto& b = j["blackouts"][0];
+    EXPECT_GE(j["frames_blacked_out"].get<int>(), 55);
+    ASSERT_FALSE(b["frames_to_resume"].is_null()) << b.dump();
+    EXPECT_LE(b["frames_to_resume"].get<int>(), 10) << b.dump();
+    EXPECT_TRUE(b["same_map"].get<bool>()) << b.dump();
+    // Black frames are never tracked.
+    const auto states = io::read_state_log(out / "states.txt");
+    const int64_t t0 = states.front().t_ns;
+    for (const auto& s : states) {
+      const double t = static_cast<double>(s.t_ns - t0) * 1e-9;
+      if (t >= 6.0 && t < 8.0) {
+        EXPECT_NE(s.state, io::TrackingState::Ok) << t;
+      }
+    }
+    traj[i] = io::read_file(out / "trajectory.txt");
+  }
+  EXPECT_EQ(traj[0], traj[1]) << "same seed, mapping inline: the same trajectory";
+}
+
+TEST(RunCli, BadBlackoutIsAUsageError) {
+  test::TempDir dir;
+  for (const char* bad : {"8", "8:", "a:2", "8:0", "-1:2", "8:2x"}) {
+    const auto r = test::run_command(exe() + " run --dataset x --out " + (dir / "o").string() + " --blackout " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("START:SECONDS"), std::string::npos) << bad << ": " << r.output;
+  }
+}
