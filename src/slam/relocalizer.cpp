@@ -18,14 +18,15 @@ constexpr int kMinCandidateMatches = 15;
 constexpr int kMaxCandidates = 5;
 constexpr int kMinInliers = 50;
 
-int optimize(Frame& frame, const geometry::PinholeCamera& camera) {
+int optimize(Frame &frame, const geometry::PinholeCamera &camera) {
   std::vector<optimize::PoseObservation> obs;
   std::vector<size_t> index;
-  const auto& f = *frame.features;
+  const auto &f = *frame.features;
   for (size_t i = 0; i < frame.size(); ++i) {
-    const auto& p = frame.points[i];
+    const auto &p = frame.points[i];
     if (!p || p->bad()) continue;
-    obs.push_back({p->position(), f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
+    obs.push_back(
+        {p->position(), f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
     index.push_back(i);
   }
   SE3 T = *frame.T_c_w;
@@ -37,31 +38,40 @@ int optimize(Frame& frame, const geometry::PinholeCamera& camera) {
   return r.n_inliers;
 }
 
-// More matches by projecting the candidate's points with the estimated pose.
-int guided_search(Frame& frame, const map::KeyFrame& kf, const geometry::PinholeCamera& camera, double radius,
+// More matches by projecting the points of the candidate and its best covisible
+// keyframes with the estimated pose (ORB-SLAM2 projects the candidate's alone;
+// its neighbours see the same place and add the points a dark, blurred first
+// view misses).
+int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::PinholeCamera &camera, double radius,
                   int max_distance) {
-  std::set<const map::MapPoint*> have;
+  std::set<const map::MapPoint *> have;
   std::vector<uint8_t> taken(frame.size(), 0);
   for (size_t i = 0; i < frame.size(); ++i) {
     if (frame.points[i]) have.insert(frame.points[i].get()), taken[i] = 1;
   }
   std::vector<feature::ProjectionQuery> queries;
   std::vector<map::MapPointPtr> pts;
-  for (size_t i = 0; i < kf.size(); ++i) {
-    const auto& p = kf.point(i);
-    if (!p || p->bad() || have.count(p.get())) continue;
-    const Vec3 p_c = *frame.T_c_w * p->position();
-    if (p_c.z() <= 0) continue;
-    const Vec2 px = camera.project_undistorted(p_c);
-    if (!frame.features->bounds.contains(px)) continue;
-    const double dist = (p->position() - frame.centre_w()).norm();
-    feature::ProjectionQuery q;
-    q.px = px;
-    q.level = p->predict_level(dist, std::log(frame.features->levels.scale_factor), frame.features->levels.n_levels);
-    q.descriptor = p->descriptor().data();
-    q.angle_deg = kf.features().angle(static_cast<int>(i));
-    queries.push_back(q);
-    pts.push_back(p);
+  std::vector<const map::KeyFrame *> kfs{&candidate};
+  for (const map::KeyFrame *n : candidate.best_covisibles(10))
+    if (!n->bad()) kfs.push_back(n);
+  for (const map::KeyFrame *kf_ptr : kfs) {
+    const map::KeyFrame &kf = *kf_ptr;
+    for (size_t i = 0; i < kf.size(); ++i) {
+      const auto &p = kf.point(i);
+      if (!p || p->bad() || !have.insert(p.get()).second) continue;
+      const Vec3 p_c = *frame.T_c_w * p->position();
+      if (p_c.z() <= 0) continue;
+      const Vec2 px = camera.project_undistorted(p_c);
+      if (!frame.features->bounds.contains(px)) continue;
+      const double dist = (p->position() - frame.centre_w()).norm();
+      feature::ProjectionQuery q;
+      q.px = px;
+      q.level = p->predict_level(dist, std::log(frame.features->levels.scale_factor), frame.features->levels.n_levels);
+      q.descriptor = p->descriptor().data();
+      q.angle_deg = kf.features().angle(static_cast<int>(i));
+      queries.push_back(q);
+      pts.push_back(p);
+    }
   }
   feature::ProjectionSearchOptions so;
   so.radius = radius;
@@ -79,8 +89,8 @@ int guided_search(Frame& frame, const map::KeyFrame& kf, const geometry::Pinhole
 
 }  // namespace
 
-RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::PinholeCamera& camera,
-                                const SlamOptions& options) {
+RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::PinholeCamera &camera,
+                                const SlamOptions &options) {
   RelocalizationResult res;
   // Score keyframes by descriptor matches to their map points.
   struct Candidate {
@@ -90,13 +100,21 @@ RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::Pin
   std::vector<Candidate> candidates;
   feature::GroupMatchOptions go;
   go.nn_ratio = 0.75;
-  auto usable_points = [](const map::KeyFrame& kf) {
+  auto usable_points = [](const map::KeyFrame &kf) {
     std::vector<uint8_t> usable(kf.size(), 0);
     for (size_t i = 0; i < kf.size(); ++i) usable[i] = kf.point(i) && !kf.point(i)->bad();
     return usable;
   };
   if (map.database() && frame.bow) {
-    for (const auto& kf : relocalization_candidates(map, frame.bow->bow)) {
+    // ORB-SLAM2's candidates (the best of each covisibility group that scores
+    // well), and then the keyframes with the best raw scores it may have
+    // grouped away.
+    std::vector<map::KeyFramePtr> kfs = relocalization_candidates(map, frame.bow->bow);
+    for (const auto &c : map.database()->query(frame.bow->bow, kMaxCandidates)) {
+      map::KeyFramePtr kf = map.keyframe(c.id);
+      if (kf && !kf->bad() && std::find(kfs.begin(), kfs.end(), kf) == kfs.end()) kfs.push_back(kf);
+    }
+    for (const auto &kf : kfs) {
       if (!kf->has_bow()) continue;
       const auto usable = usable_points(*kf);
       auto m = feature::match_by_groups(kf->features(), kf->bow_groups(), *frame.features, frame.bow->groups, go,
@@ -106,7 +124,7 @@ RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::Pin
   } else {
     feature::FeatureGroups g2;
     for (size_t i = 0; i < frame.size(); ++i) g2[0].push_back(static_cast<int>(i));
-    for (const auto& [id, kf] : map.keyframes()) {
+    for (const auto &[id, kf] : map.keyframes()) {
       if (kf->bad()) continue;
       const auto usable = usable_points(*kf);
       feature::FeatureGroups g1;
@@ -117,7 +135,7 @@ RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::Pin
       if (static_cast<int>(m.size()) >= kMinCandidateMatches) candidates.push_back({kf, std::move(m)});
     }
     std::sort(candidates.begin(), candidates.end(),
-              [](const auto& a, const auto& b) { return a.matches.size() > b.matches.size(); });
+              [](const auto &a, const auto &b) { return a.matches.size() > b.matches.size(); });
     if (candidates.size() > kMaxCandidates) candidates.resize(kMaxCandidates);
   }
   if (candidates.empty()) {
@@ -126,14 +144,14 @@ RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::Pin
   }
   cv::Mat K;
   cv::eigen2cv(camera.K(), K);
-  for (const auto& c : candidates) {
+  for (const auto &c : candidates) {
     std::vector<cv::Point3f> obj;
     std::vector<cv::Point2f> img;
     std::vector<std::pair<size_t, map::MapPointPtr>> pairs;
-    for (const auto& m : c.matches) {
-      const auto& p = c.kf->point(static_cast<size_t>(m.i1));
-      const Vec3& X = p->position();
-      const Vec2& x = frame.features->undistorted_px[static_cast<size_t>(m.i2)];
+    for (const auto &m : c.matches) {
+      const auto &p = c.kf->point(static_cast<size_t>(m.i1));
+      const Vec3 &X = p->position();
+      const Vec2 &x = frame.features->undistorted_px[static_cast<size_t>(m.i2)];
       obj.emplace_back(static_cast<float>(X.x()), static_cast<float>(X.y()), static_cast<float>(X.z()));
       img.emplace_back(static_cast<float>(x.x()), static_cast<float>(x.y()));
       pairs.emplace_back(static_cast<size_t>(m.i2), p);
@@ -141,8 +159,8 @@ RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::Pin
     cv::Mat rvec, tvec;
     std::vector<int> inliers;
     cv::setRNGSeed(static_cast<int>(options.seed));
-    const bool found = cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, 300, 4.0f, 0.99, inliers,
-                                          cv::SOLVEPNP_EPNP);
+    const bool found =
+        cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, 300, 4.0f, 0.99, inliers, cv::SOLVEPNP_EPNP);
     if (!found || inliers.size() < 10) continue;
     cv::Mat Rcv;
     cv::Rodrigues(rvec, Rcv);

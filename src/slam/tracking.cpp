@@ -92,8 +92,13 @@ TrackOutcome Tracking::track(Frame frame) {
   if (!ok) {
     std::lock_guard lock(map_->mutex());
     frame.reference_keyframe = reference_kf_;
-    if (velocity_) ok = track_with_motion_model(frame);
+    if (velocity_) ok = track_with_motion_model(frame, *velocity_);
     if (!ok) ok = track_reference_keyframe(frame);
+    // Right after a relocalization there is no velocity, and the reference keyframe may be far
+    // from the view: the last pose itself is the prediction (a camera that stopped).
+    if (!ok && !velocity_ && last_frame_.T_c_w && last_frame_.index + 1 == frame.index) {
+      ok = track_with_motion_model(frame, SE3());
+    }
   }
   int inliers = 0;
   if (ok) ok = track_local_map(frame, inliers);
@@ -247,8 +252,8 @@ int Tracking::optimize_and_discard(Frame& frame, bool map_locked) {
   return r.n_inliers;
 }
 
-bool Tracking::track_with_motion_model(Frame& frame) {
-  frame.T_c_w = *velocity_ * *last_frame_.T_c_w;
+bool Tracking::track_with_motion_model(Frame& frame, const SE3& velocity) {
+  frame.T_c_w = velocity * *last_frame_.T_c_w;
   frame.clear_matches();
   const auto& lf = *last_frame_.features;
   std::vector<feature::ProjectionQuery> queries;

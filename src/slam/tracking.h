@@ -47,7 +47,8 @@ class Tracking {
  private:
   bool initialize(Frame& frame, TrackOutcome& out);
   bool create_initial_map(Frame& frame, const InitializationResult& init, std::string& why);
-  bool track_with_motion_model(Frame& frame);
+  // Projects the last frame's points with the pose velocity * T_last_w.
+  bool track_with_motion_model(Frame& frame, const SE3& velocity);
   bool track_reference_keyframe(Frame& frame);
   bool track_local_map(Frame& frame, int& inliers);
   void update_local_map(const Frame& frame);
