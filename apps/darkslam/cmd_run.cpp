@@ -1,6 +1,6 @@
-// darkslam run: the whole pipeline on a dataset — enhancement, ORB extraction, tracking and
-// local mapping — writing a per-frame trajectory, the state of every frame, the keyframes and a
-// summary with per-stage timing.
+// darkslam run: the whole pipeline on a dataset — enhancement, ORB extraction, tracking, local
+// mapping and loop closing — writing a per-frame trajectory, the state of every frame, the
+// keyframes and a summary with per-stage timing.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -38,6 +38,7 @@ struct RunArgs {
   double fps = 0;
   size_t max_frames = 0;
   bool no_thread = false;
+  bool no_loop_closing = false;
   bool quiet = false;
 };
 
@@ -65,6 +66,7 @@ int run(const RunArgs& a) {
   if (!settings.has("Camera.fps") && cam->fps > 0) options.frame_rate_hz = cam->fps;
   options.seed = a.seed;
   if (a.no_thread) options.local_mapping_thread = false;
+  if (a.no_loop_closing) options.loop_closing = false;
 
   enhance::EnhancerOptions eopt;
   eopt.models_dir = a.models;
@@ -78,7 +80,6 @@ int run(const RunArgs& a) {
   spdlog::info("dataset {} ({}, {} frames), enhancer {}", dataset->root().string(), io::to_string(dataset->kind()),
                dataset->size(), enhancer->spec());
 
-  io::Trajectory trajectory;
   std::vector<io::FrameStateRecord> states;
   std::vector<double> t_enhance, t_extract, t_track, t_total;
   size_t n_frames = 0, n_tracked = 0, n_dropped = 0;
@@ -125,7 +126,6 @@ int run(const RunArgs& a) {
     ++n_frames;
     states.push_back({frame->t_ns, r.outcome.state, r.outcome.map_id});
     if (r.T_w_c) {
-      trajectory.push_back({frame->t_ns, *r.T_w_c});
       ++n_tracked;
       if (!init_t_ns) init_t_ns = frame->t_ns;
     }
@@ -141,12 +141,14 @@ int run(const RunArgs& a) {
   if (n_frames == 0) fail("dataset {} has no frames to run on", a.dataset);
   system->finish();
 
-  io::write_trajectory(out_dir / "trajectory.txt", trajectory, io::TrajectoryFormat::Tum);
+  // Poses recomposed from their reference keyframes now: loop closures after a frame count.
+  io::write_trajectory(out_dir / "trajectory.txt", system->frame_trajectory(), io::TrajectoryFormat::Tum);
   io::write_state_log(out_dir / "states.txt", states);
   io::write_trajectory(out_dir / "keyframes.txt", system->keyframe_trajectory(), io::TrajectoryFormat::Tum);
 
   const auto m = system->current_map();
   const auto ms = system->mapping_stats();
+  const auto ls = system->loop_stats();
   nlohmann::json j;
   j["dataset"] = dataset->root().string();
   j["enhancer"] = enhancer->spec();
@@ -165,7 +167,26 @@ int run(const RunArgs& a) {
                     {"extract", timing_json(t_extract)},
                     {"track", timing_json(t_track)},
                     {"total", timing_json(t_total)},
-                    {"local_ba", timing_json(ms.local_ba_ms)}};
+                    {"local_ba", timing_json(ms.local_ba_ms)},
+                    {"loop_detection", timing_json(ls.detect_ms)},
+                    {"loop_correction", timing_json(ls.correct_ms)},
+                    {"essential_graph", timing_json(ls.essential_graph_ms)},
+                    {"global_ba", timing_json(ls.global_ba_ms)}};
+  nlohmann::json loops = nlohmann::json::array();
+  for (const auto& e : ls.loops) {
+    loops.push_back({{"keyframe", e.keyframe_id},
+                     {"frame", e.frame_index},
+                     {"loop_keyframe", e.loop_keyframe_id},
+                     {"loop_frame", e.loop_frame_index},
+                     {"sim3_inliers", e.sim3_inliers},
+                     {"matches", e.matches},
+                     {"scale", e.scale}});
+  }
+  j["loop_closures"] = ls.loops.size();
+  j["loop_closing"] = {{"enabled", system->loop_closing_enabled()},
+                       {"loops", loops},
+                       {"global_ba_completed", ls.global_ba_completed},
+                       {"global_ba_aborted", ls.global_ba_aborted}};
   j["mapping"] = {{"keyframes_processed", ms.keyframes_processed},
                   {"points_created", ms.points_created},
                   {"points_culled", ms.points_culled},
@@ -173,9 +194,9 @@ int run(const RunArgs& a) {
   io::write_text_atomic(out_dir / "summary.json", j.dump(2) + "\n");
 
   const Summary total = summarize(t_total);
-  fmt::print("frames {}, tracked {} ({:.1f}%), maps {}, keyframes {}, map points {}\n", n_frames, n_tracked,
-             100.0 * static_cast<double>(n_tracked) / static_cast<double>(n_frames), system->n_maps(), m.keyframes,
-             m.points);
+  fmt::print("frames {}, tracked {} ({:.1f}%), maps {}, keyframes {}, map points {}, loops closed {}\n", n_frames,
+             n_tracked, 100.0 * static_cast<double>(n_tracked) / static_cast<double>(n_frames), system->n_maps(),
+             m.keyframes, m.points, ls.loops.size());
   fmt::print("ms per frame (median): enhance {:.2f}, extract {:.2f}, track {:.2f}, total {:.2f}\n",
              summarize(t_enhance).median, summarize(t_extract).median, summarize(t_track).median, total.median);
   fmt::print("wrote {}/trajectory.txt, states.txt, keyframes.txt, summary.json\n", out_dir.string());
@@ -200,6 +221,9 @@ RunFn setup(CLI::App& sub) {
   sub.add_option("--max-frames", a->max_frames, "Stop after this many frames (0: all)")->capture_default_str();
   sub.add_flag("--no-mapping-thread", a->no_thread,
                "Run local mapping inline after each keyframe (slower, deterministic for a given seed)");
+  sub.add_flag("--no-loop-closing", a->no_loop_closing,
+               "Do not close loops (same as DarkSLAM.loopClosing: 0; loops are closed by default when a vocabulary "
+               "is loaded)");
   sub.add_flag("-q,--quiet", a->quiet, "No progress line");
   return [a] { return run(*a); };
 }

@@ -119,6 +119,7 @@ void KeyFrame::set_bad() {
     child->set_parent(new_parent);
   }
   parent_->children_.erase(this);
+  T_c_parent_ = T_c_w_ * parent_->T_c_w_.inverse();
   bad_ = true;
 }
 

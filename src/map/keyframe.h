@@ -59,10 +59,18 @@ class KeyFrame {
   const std::set<KeyFrame*>& children() const { return children_; }
   void set_parent(KeyFrame* parent);
 
+  // Loop edges (loop closing): kept in the essential graph for good; such keyframes are never
+  // culled.
+  void add_loop_edge(KeyFrame* kf) { loop_edges_.insert(kf); }
+  const std::set<KeyFrame*>& loop_edges() const { return loop_edges_; }
+
   bool bad() const { return bad_; }
   // Removes the keyframe from the graph (children move to its parent) and from its points.
   // The first keyframe of a map is never removed.
   void set_bad();
+  // A removed keyframe's pose relative to its parent when it was removed (ORB-SLAM2's mTcp):
+  // poses stored relative to it are recomposed through the spanning tree.
+  const SE3& T_c_parent() const { return T_c_parent_; }
 
   // Bag of words of the descriptors and their feature vector (vocabulary node -> keypoint
   // indices), set once by tracking before the keyframe is handed to mapping; empty without a
@@ -92,7 +100,9 @@ class KeyFrame {
   std::vector<std::pair<int, KeyFrame*>> ordered_;  // by decreasing weight
   KeyFrame* parent_ = nullptr;
   std::set<KeyFrame*> children_;
+  std::set<KeyFrame*> loop_edges_;
   bool bad_ = false;
+  SE3 T_c_parent_;
   place::BowVector bow_;
   feature::FeatureGroups bow_groups_;
   bool has_bow_ = false;

@@ -21,6 +21,7 @@ LocalMapping::~LocalMapping() { stop(); }
 void LocalMapping::start() {
   if (!options_.local_mapping_thread || thread_.joinable()) return;
   stop_requested_ = false;
+  running_ = true;
   thread_ = std::thread([this] { run(); });
 }
 
@@ -68,6 +69,22 @@ void LocalMapping::wait_idle() {
   idle_cv_.wait(lock, [this] { return (queue_.empty() && !processing_) || !thread_.joinable(); });
 }
 
+void LocalMapping::pause() {
+  std::unique_lock lock(queue_mutex_);
+  ++pause_requests_;
+  abort_ba_ = true;
+  queue_cv_.notify_all();
+  pause_cv_.wait(lock, [this] { return paused_ || !running_; });
+}
+
+void LocalMapping::resume() {
+  {
+    std::lock_guard lock(queue_mutex_);
+    if (pause_requests_ > 0) --pause_requests_;
+  }
+  queue_cv_.notify_all();
+}
+
 MappingStats LocalMapping::stats() const {
   std::lock_guard lock(stats_mutex_);
   return stats_;
@@ -78,8 +95,16 @@ void LocalMapping::run() {
     map::KeyFramePtr kf;
     {
       std::unique_lock lock(queue_mutex_);
-      queue_cv_.wait(lock, [this] { return stop_requested_ || !queue_.empty(); });
-      if (queue_.empty()) break;  // stop requested and nothing left
+      queue_cv_.wait(lock, [this] { return stop_requested_ || !queue_.empty() || pause_requests_ > 0; });
+      if (queue_.empty() && stop_requested_) break;
+      if (queue_.empty()) {
+        // Paused between keyframes with nothing queued: acknowledge, wait for resume().
+        paused_ = true;
+        pause_cv_.notify_all();
+        queue_cv_.wait(lock, [this] { return pause_requests_ == 0 || stop_requested_; });
+        paused_ = false;
+        continue;
+      }
       kf = queue_.front();
       queue_.pop_front();
       processing_ = true;
@@ -93,6 +118,11 @@ void LocalMapping::run() {
     }
     idle_cv_.notify_all();
   }
+  {
+    std::lock_guard lock(queue_mutex_);
+    running_ = false;
+  }
+  pause_cv_.notify_all();
   idle_cv_.notify_all();
 }
 
@@ -111,8 +141,17 @@ void LocalMapping::process(const map::KeyFramePtr& kf) {
     if (enough) local_bundle_adjustment(*kf);
     cull_keyframes(*kf);
   }
-  std::lock_guard lock(stats_mutex_);
-  ++stats_.keyframes_processed;
+  {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.keyframes_processed;
+  }
+  if (!sink_) return;
+  bool culled;
+  {
+    std::lock_guard lock(map_->mutex());
+    culled = kf->bad();
+  }
+  if (!culled) sink_(map_, kf);
 }
 
 void LocalMapping::link_keyframe(const map::KeyFramePtr& kf_ptr) {
@@ -384,7 +423,7 @@ void LocalMapping::cull_keyframes(map::KeyFrame& kf) {
   constexpr int kObsThreshold = 3;
   int culled = 0;
   for (map::KeyFrame* k : kf.covisibles_with_weight(1)) {
-    if (k->id() == 0 || k->bad()) continue;
+    if (k->id() == 0 || k->bad() || !k->loop_edges().empty()) continue;
     int n_points = 0, redundant = 0;
     for (size_t i = 0; i < k->size(); ++i) {
       const auto& p = k->point(i);

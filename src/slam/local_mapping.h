@@ -4,12 +4,15 @@
 //
 // Messages, not shared guts: tracking only calls insert_keyframe(), accepts_keyframes(),
 // queue_size() and interrupt_ba(); everything else happens on this thread under the map's one
-// mutex, released while Ceres solves.
+// mutex, released while Ceres solves. Each processed keyframe goes on to the keyframe sink
+// (loop closing). Loop closing pauses this thread with pause() / resume(): a request that the
+// thread acknowledges between keyframes, once its queue is empty (ORB-SLAM2's RequestStop).
 #pragma once
 
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <list>
 #include <memory>
 #include <mutex>
@@ -45,8 +48,17 @@ class LocalMapping {
   // A new map (after a reset): waits until the queue is empty, then switches.
   void set_map(std::shared_ptr<map::Map> map);
 
+  // Receives every keyframe once processed (and not culled), on this thread.
+  using KeyframeSink = std::function<void(const std::shared_ptr<map::Map>&, const map::KeyFramePtr&)>;
+  void set_keyframe_sink(KeyframeSink sink) { sink_ = std::move(sink); }
+
   void insert_keyframe(const map::KeyFramePtr& kf);
-  bool accepts_keyframes() const { return !busy_.load(); }
+  // False while busy or while a pause is requested (tracking then makes no keyframe).
+  bool accepts_keyframes() const { return !busy_.load() && pause_requests_.load() == 0; }
+  // Blocks until the thread has finished its queue and stopped between keyframes (at once
+  // when there is no thread); it stays paused until every pause() is matched by a resume().
+  void pause();
+  void resume();
   size_t queue_size() const;
   // Asks a running local BA to stop early (a new keyframe is waiting).
   void interrupt_ba() { abort_ba_.store(true); }
@@ -76,6 +88,11 @@ class LocalMapping {
   std::deque<map::KeyFramePtr> queue_;
   bool stop_requested_ = false;
   bool processing_ = false;
+  bool paused_ = false;
+  bool running_ = false;
+  std::condition_variable pause_cv_;
+  std::atomic<int> pause_requests_{0};
+  KeyframeSink sink_;
   std::atomic<bool> busy_{false};
   std::atomic<bool> abort_ba_{false};
   std::thread thread_;

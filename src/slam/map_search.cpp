@@ -23,7 +23,7 @@ std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const
 }
 
 int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
-                const geometry::PinholeCamera& camera, double radius) {
+                const geometry::PinholeCamera& camera, double radius, FuseKeep keep) {
   const feature::FrameFeatures& f = kf.features();
   const SE3 T_c_w = kf.T_c_w();
   int fused = 0;
@@ -47,8 +47,8 @@ int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPoin
     const map::MapPointPtr existing = kf.point(static_cast<size_t>(best));
     if (existing && !existing->bad()) {
       if (existing.get() == p.get()) continue;
-      // Keep the better-observed point; the other one's observations move onto it.
-      if (existing->n_observations() >= p->n_observations()) {
+      // The surviving point takes over the other one's observations.
+      if (keep == FuseKeep::BetterObserved && existing->n_observations() >= p->n_observations()) {
         p->replace_with(existing);
         map.erase_point(p.get());
       } else {

@@ -30,11 +30,15 @@ std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const
 // ORB-SLAM2's window factor for local-map search: 2.5 when seen almost head-on, 4 otherwise.
 inline double view_radius_factor(double view_cos) { return view_cos > 0.998 ? 2.5 : 4.0; }
 
+// Which of two duplicates survives a fusion: the one with more observations (local mapping), or
+// always the projected one (loop closing keeps the loop side's points, ORB-SLAM2's Replace).
+enum class FuseKeep { BetterObserved, Projected };
+
 // Projects `points` into `kf`; for each, the best keypoint within radius * scale(level) px at
 // the predicted level (or the one below), descriptor distance <= TH_LOW and reprojection
 // chi-square below 5.991 sigma^2 either gets the point (new observation) or, if it already
-// has a point, the two are merged into the one with more observations. Returns merges+adds.
+// has a point, the two are merged into one (`keep`). Returns merges+adds.
 int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
-                const geometry::PinholeCamera& camera, double radius = 3.0);
+                const geometry::PinholeCamera& camera, double radius = 3.0, FuseKeep keep = FuseKeep::BetterObserved);
 
 }  // namespace darkslam::slam

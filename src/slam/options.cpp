@@ -28,6 +28,11 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.lost_seconds_before_new_map = s.number_or("DarkSLAM.tracking.lostSecondsBeforeNewMap", o.lost_seconds_before_new_map);
   o.local_ba_iterations = s.integer_or("DarkSLAM.mapping.baIterations", o.local_ba_iterations);
   o.vocabulary = s.string("DarkSLAM.vocabulary").value_or(o.vocabulary);
+  const int loop_closing = s.integer_or("DarkSLAM.loopClosing", o.loop_closing ? 1 : 0);
+  if (loop_closing != 0 && loop_closing != 1) throw Error("DarkSLAM.loopClosing must be 0 or 1");
+  o.loop_closing = loop_closing == 1;
+  o.global_ba_iterations = s.integer_or("DarkSLAM.loopClosing.globalBAIterations", o.global_ba_iterations);
+  if (o.global_ba_iterations < 0) throw Error("DarkSLAM.loopClosing.globalBAIterations must be at least 0");
   if (o.init_features_factor < 1) throw Error("DarkSLAM.init.featuresFactor must be at least 1");
   if (o.init_max_frames < 1) throw Error("DarkSLAM.init.maxFrames must be at least 1");
   if (o.keyframe_ref_ratio <= 0 || o.keyframe_ref_ratio > 1) throw Error("DarkSLAM.keyframe.refRatio must be in (0, 1]");
@@ -38,10 +43,11 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 std::string SlamOptions::describe() const {
   return fmt::format(
       "{}\ninit: {}x features, min parallax {} deg, min triangulated {}, window {} px, ref frame kept {} frames\n"
-      "tracking: min inliers {}, keyframe ref ratio {}, {} Hz; mapping: BA {} iterations, {} covisibles; seed {}",
+      "tracking: min inliers {}, keyframe ref ratio {}, {} Hz; mapping: BA {} iterations, {} covisibles; seed {}\n"
+      "loop closing: {}, global BA {} iterations",
       extractor.describe(), init_features_factor, two_view.min_parallax_deg, two_view.min_triangulated,
       init_search_window, init_max_frames, min_inliers_tracking, keyframe_ref_ratio, frame_rate_hz,
-      local_ba_iterations, covisible_for_triangulation, seed);
+      local_ba_iterations, covisible_for_triangulation, seed, loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations);
 }
 
 }  // namespace darkslam::slam

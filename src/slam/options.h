@@ -39,6 +39,10 @@ struct SlamOptions {
   // Bag-of-words vocabulary (DarkSLAM.vocabulary): empty = default_vocabulary_path(),
   // "none" = no vocabulary (brute-force relocalization, no loop closing).
   std::string vocabulary;
+  // Loop closing (DarkSLAM.loopClosing: 0|1); it runs only with a vocabulary.
+  bool loop_closing = true;
+  // Iterations of the global bundle adjustment after a loop (DarkSLAM.loopClosing.globalBAIterations; 0: none).
+  int global_ba_iterations = 10;
 
   // Throws darkslam::Error (file:line via Settings) for invalid values.
   static SlamOptions from(const io::Settings& settings);

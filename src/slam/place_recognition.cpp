@@ -32,11 +32,16 @@ BowData compute_bow(const place::Vocabulary& vocabulary, const cv::Mat& descript
 }
 
 std::vector<map::KeyFramePtr> relocalization_candidates(const map::Map& map, const place::BowVector& bow) {
+  place::QueryOptions q;
+  q.min_common_words_ratio = 0.8;
+  return grouped_candidates(map, bow, q);
+}
+
+std::vector<map::KeyFramePtr> grouped_candidates(const map::Map& map, const place::BowVector& bow,
+                                                 const place::QueryOptions& q) {
   std::vector<map::KeyFramePtr> out;
   const place::KeyframeDatabase* db = map.database();
   if (!db || bow.empty()) return out;
-  place::QueryOptions q;
-  q.min_common_words_ratio = 0.8;
   const auto candidates = db->query(bow, 0, q);
   std::map<uint64_t, double> score;
   for (const auto& c : candidates) score[c.id] = c.score;

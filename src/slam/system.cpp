@@ -6,6 +6,7 @@
 #include "common/timer.h"
 #include <spdlog/spdlog.h>
 #include "slam/place_recognition.h"
+#include "slam/reference_pose.h"
 
 namespace darkslam::slam {
 
@@ -39,6 +40,14 @@ System::System(const geometry::PinholeCamera& camera, const SlamOptions& options
       extractor_(options_.extractor),
       init_extractor_(init_options(options_)) {
   mapping_ = std::make_unique<LocalMapping>(options_, camera_);
+  if (options_.loop_closing && vocabulary_) {
+    loop_closing_ = std::make_unique<LoopClosing>(options_, camera_, *mapping_, vocabulary_);
+    mapping_->set_keyframe_sink([lc = loop_closing_.get()](const std::shared_ptr<map::Map>& m,
+                                                            const map::KeyFramePtr& kf) { lc->insert_keyframe(m, kf); });
+    loop_closing_->start();
+  } else if (options_.loop_closing) {
+    spdlog::info("loop closing is off: it needs a vocabulary");
+  }
   tracking_ = std::make_unique<Tracking>(options_, camera_, *mapping_, vocabulary_);
   mapping_->start();
 }
@@ -62,7 +71,10 @@ FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index) {
   r.extract_ms = clock.elapsed_ms();
   clock.restart();
   r.outcome = tracking_->track(Frame(index, t_ns, std::move(features)));
-  if (r.outcome.state == io::TrackingState::Ok && r.outcome.T_c_w) r.T_w_c = r.outcome.T_c_w->inverse();
+  if (r.outcome.state == io::TrackingState::Ok && r.outcome.T_c_w) {
+    r.T_w_c = r.outcome.T_c_w->inverse();
+    tracked_.push_back({t_ns, r.outcome.reference_keyframe, r.outcome.T_c_r});
+  }
   r.track_ms = clock.elapsed_ms();
   return r;
 }
@@ -71,7 +83,23 @@ void System::finish() {
   if (finished_) return;
   finished_ = true;
   mapping_->wait_idle();
+  if (loop_closing_) {
+    loop_closing_->wait_idle();  // a correction pauses and resumes mapping: it must still run
+    mapping_->wait_idle();
+  }
   mapping_->stop();
+  if (loop_closing_) loop_closing_->stop();
+}
+
+io::Trajectory System::frame_trajectory() const {
+  if (!finished_) fail("System::frame_trajectory() needs finish() first");
+  io::Trajectory t;
+  t.reserve(tracked_.size());
+  for (const auto& f : tracked_) {
+    if (!f.reference) continue;
+    t.push_back({f.t_ns, pose_from_reference(*f.reference, f.T_c_r).inverse()});
+  }
+  return t;
 }
 
 io::Trajectory System::keyframe_trajectory() const {

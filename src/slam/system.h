@@ -1,6 +1,6 @@
-// The SLAM system façade: ORB extraction, tracking (caller's thread) and local mapping (its own
-// thread). Enhancement happens before, in the caller (see apps/darkslam/cmd_run.cpp), so each
-// stage is timed on its own.
+// The SLAM system façade: ORB extraction, tracking (caller's thread), local mapping and loop
+// closing (their own threads). Enhancement happens before, in the caller (see
+// apps/darkslam/cmd_run.cpp), so each stage is timed on its own.
 #pragma once
 
 #include <memory>
@@ -13,6 +13,7 @@
 #include "io/trajectory.h"
 #include "place/vocabulary.h"
 #include "slam/local_mapping.h"
+#include "slam/loop_closing.h"
 #include "slam/options.h"
 #include "slam/tracking.h"
 
@@ -41,14 +42,21 @@ class System {
 
   // One 8-bit gray frame (already enhanced). Frames must come in increasing time.
   FrameResult process(const cv::Mat& gray, int64_t t_ns, size_t index);
-  // Lets local mapping finish its queue and stops it.
+  // Lets local mapping and loop closing finish their queues (and a running global bundle
+  // adjustment) and stops them.
   void finish();
 
   // Keyframe poses T_w_c of the current map, in time order.
   io::Trajectory keyframe_trajectory() const;
+  // One pose T_w_c per tracked frame, recomposed from its reference keyframe's pose now, so that
+  // loop closures and bundle adjustments after the frame was tracked are reflected. After finish().
+  io::Trajectory frame_trajectory() const;
   MapSummary current_map() const;
   size_t n_maps() const { return tracking_->maps().size(); }
   MappingStats mapping_stats() const { return mapping_->stats(); }
+  // Whether loops are closed (option on and a vocabulary loaded), and what it did.
+  bool loop_closing_enabled() const { return loop_closing_ != nullptr; }
+  LoopStats loop_stats() const { return loop_closing_ ? loop_closing_->stats() : LoopStats{}; }
   std::optional<size_t> first_initialized_frame() const { return tracking_->first_initialized_frame(); }
   // The vocabulary in use (nullptr: none).
   const std::shared_ptr<const place::Vocabulary>& vocabulary() const { return vocabulary_; }
@@ -60,7 +68,14 @@ class System {
   feature::OrbExtractor extractor_;
   feature::OrbExtractor init_extractor_;
   std::unique_ptr<LocalMapping> mapping_;
+  std::unique_ptr<LoopClosing> loop_closing_;  // null when disabled
   std::unique_ptr<Tracking> tracking_;
+  struct TrackedFrame {
+    int64_t t_ns;
+    map::KeyFramePtr reference;
+    SE3 T_c_r;
+  };
+  std::vector<TrackedFrame> tracked_;
   bool finished_ = false;
 };
 

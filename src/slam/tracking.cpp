@@ -11,6 +11,7 @@
 #include "optimize/bundle_adjuster.h"
 #include "optimize/pose_optimizer.h"
 #include "slam/map_search.h"
+#include "slam/reference_pose.h"
 #include "slam/relocalizer.h"
 
 namespace darkslam::slam {
@@ -91,6 +92,7 @@ TrackOutcome Tracking::track(Frame frame) {
   bool ok = relocalized_now;
   if (!ok) {
     std::lock_guard lock(map_->mutex());
+    update_last_frame();
     frame.reference_keyframe = reference_kf_;
     if (velocity_) ok = track_with_motion_model(frame);
     if (!ok) ok = track_reference_keyframe(frame);
@@ -121,8 +123,27 @@ TrackOutcome Tracking::track(Frame frame) {
     if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
   out.state = state_;
   out.T_c_w = frame.T_c_w;
+  remember_reference(frame, out);
   last_frame_ = std::move(frame);
   return out;
+}
+
+void Tracking::update_last_frame() {
+  if (last_frame_.T_c_w && last_frame_.reference_keyframe) {
+    last_frame_.T_c_w = pose_from_reference(*last_frame_.reference_keyframe, last_T_c_r_);
+  }
+  for (auto& p : last_frame_.points) {
+    while (p && p->bad() && p->replaced_by()) p = p->replaced_by();
+  }
+}
+
+void Tracking::remember_reference(Frame& frame, TrackOutcome& out) {
+  std::lock_guard lock(map_->mutex());
+  if (reference_kf_) frame.reference_keyframe = reference_kf_;
+  if (!frame.reference_keyframe || !frame.T_c_w) return;
+  last_T_c_r_ = *frame.T_c_w * frame.reference_keyframe->T_c_w().inverse();
+  out.reference_keyframe = frame.reference_keyframe;
+  out.T_c_r = last_T_c_r_;
 }
 
 bool Tracking::initialize(Frame& frame, TrackOutcome& out) {
@@ -139,6 +160,7 @@ bool Tracking::initialize(Frame& frame, TrackOutcome& out) {
   out.T_c_w = frame.T_c_w;
   out.new_keyframe = true;
   if (!first_init_frame_) first_init_frame_ = frame.index;
+  remember_reference(frame, out);
   last_frame_ = std::move(frame);
   return true;
 }

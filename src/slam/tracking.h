@@ -27,6 +27,10 @@ struct TrackOutcome {
   int inliers = 0;
   bool new_keyframe = false;
   std::string note;  // initialization progress, loss reason, new map
+  // When tracked: the reference keyframe and the pose relative to it, T_c_r = T_c_w * T_r_w^-1
+  // (the trajectory is recomposed from these after loop closing moved the keyframes).
+  map::KeyFramePtr reference_keyframe;
+  SE3 T_c_r;
 };
 
 class Tracking {
@@ -56,6 +60,12 @@ class Tracking {
   bool need_new_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);
   void start_new_map(const std::string& why);
+  // Before tracking a frame: the last frame's pose from its reference keyframe (which loop
+  // closing or bundle adjustment may have moved), its fused points by their replacements.
+  // The caller holds the map mutex.
+  void update_last_frame();
+  // After tracking: the frame's reference keyframe and pose relative to it, into `out`.
+  void remember_reference(Frame& frame, TrackOutcome& out);
   // Computes frame.bow once; false without a vocabulary.
   bool ensure_bow(Frame& frame) const;
   // Sets the keyframe's bag of words (before it enters the map) when there is a vocabulary.
@@ -71,6 +81,7 @@ class Tracking {
   std::vector<std::shared_ptr<map::Map>> maps_;
   std::shared_ptr<map::Map> map_;
   Frame last_frame_;
+  SE3 last_T_c_r_;  // the last frame relative to last_frame_.reference_keyframe
   std::optional<SE3> velocity_;  // T_cur_last of the last two tracked frames
   map::KeyFramePtr reference_kf_;
   map::KeyFramePtr last_kf_;

@@ -1,0 +1,42 @@
+// Global bundle adjustment after a loop closure (ORB-SLAM2's RunGlobalBundleAdjustment), in
+// three steps so that only the first and the last hold the map mutex:
+//   snapshot()  copies every keyframe pose, point and observation (map locked);
+//   solve()     runs Ceres on the copy (no lock; stops early when `abort` becomes true);
+//   merge()     writes the result back (map locked, local mapping paused): keyframes created
+//               meanwhile follow their spanning-tree parent's correction, points created
+//               meanwhile their reference keyframe's.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <vector>
+
+#include "map/map.h"
+#include "optimize/bundle_adjuster.h"
+
+namespace darkslam::slam {
+
+struct GlobalBaProblem {
+  std::vector<map::KeyFramePtr> keyframes;
+  std::vector<map::MapPointPtr> points;
+  std::vector<optimize::BAKeyframe> ba_keyframes;
+  std::vector<optimize::BAPoint> ba_points;
+  std::vector<optimize::BAObservation> observations;
+};
+
+struct GlobalBaMergeStats {
+  size_t keyframes_optimized = 0;
+  size_t keyframes_propagated = 0;  // created during the optimization
+  size_t points_optimized = 0;
+  size_t points_propagated = 0;
+};
+
+// The caller holds the map mutex. The map's first keyframe is fixed (gauge).
+GlobalBaProblem global_ba_snapshot(const map::Map& map);
+// True when it ran to the end (not aborted).
+bool global_ba_solve(GlobalBaProblem& problem, const optimize::PinholeIntrinsics& intrinsics, int iterations,
+                     const std::atomic<bool>* abort);
+// The caller holds the map mutex (and has paused local mapping).
+GlobalBaMergeStats global_ba_merge(map::Map& map, const GlobalBaProblem& problem);
+
+}  // namespace darkslam::slam

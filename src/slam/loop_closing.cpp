@@ -1,0 +1,302 @@
+#include "slam/loop_closing.h"
+
+#include <spdlog/spdlog.h>
+
+#include <set>
+
+#include "common/timer.h"
+#include "slam/essential_graph.h"
+#include "slam/global_ba.h"
+#include "slam/map_search.h"
+
+namespace darkslam::slam {
+
+namespace {
+
+LoopDetectorOptions detector_options(const SlamOptions& o) {
+  LoopDetectorOptions d;
+  d.seed = o.seed;
+  return d;
+}
+
+// Resumes local mapping when a correction leaves its scope, however it leaves.
+class PauseMapping {
+ public:
+  explicit PauseMapping(LocalMapping& m) : m_(m) { m_.pause(); }
+  ~PauseMapping() { m_.resume(); }
+  PauseMapping(const PauseMapping&) = delete;
+  PauseMapping& operator=(const PauseMapping&) = delete;
+
+ private:
+  LocalMapping& m_;
+};
+
+}  // namespace
+
+LoopClosing::LoopClosing(const SlamOptions& options, const geometry::PinholeCamera& camera, LocalMapping& mapping,
+                         std::shared_ptr<const place::Vocabulary> vocabulary)
+    : options_(options),
+      camera_(camera),
+      mapping_(mapping),
+      detector_(camera, std::move(vocabulary), detector_options(options)) {}
+
+LoopClosing::~LoopClosing() { stop(); }
+
+void LoopClosing::start() {
+  if (!options_.local_mapping_thread || thread_.joinable()) return;
+  stop_requested_ = false;
+  thread_ = std::thread([this] { run(); });
+}
+
+void LoopClosing::stop() {
+  {
+    std::lock_guard lock(queue_mutex_);
+    stop_requested_ = true;
+  }
+  queue_cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  std::lock_guard lock(gba_mutex_);
+  if (gba_thread_.joinable()) gba_thread_.join();
+}
+
+void LoopClosing::insert_keyframe(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf) {
+  if (!thread_.joinable()) {
+    process(map, kf);
+    return;
+  }
+  {
+    std::lock_guard lock(queue_mutex_);
+    queue_.emplace_back(map, kf);
+  }
+  queue_cv_.notify_one();
+}
+
+void LoopClosing::wait_idle() {
+  {
+    std::unique_lock lock(queue_mutex_);
+    idle_cv_.wait(lock, [this] { return (queue_.empty() && !processing_) || !thread_.joinable(); });
+  }
+  std::lock_guard lock(gba_mutex_);
+  if (gba_thread_.joinable()) gba_thread_.join();  // let it finish: the last correction counts
+}
+
+LoopStats LoopClosing::stats() const {
+  std::lock_guard lock(stats_mutex_);
+  return stats_;
+}
+
+void LoopClosing::run() {
+  for (;;) {
+    std::pair<std::shared_ptr<map::Map>, map::KeyFramePtr> item;
+    {
+      std::unique_lock lock(queue_mutex_);
+      queue_cv_.wait(lock, [this] { return stop_requested_ || !queue_.empty(); });
+      if (queue_.empty()) break;
+      item = std::move(queue_.front());
+      queue_.pop_front();
+      processing_ = true;
+    }
+    process(item.first, item.second);
+    {
+      std::lock_guard lock(queue_mutex_);
+      processing_ = false;
+    }
+    idle_cv_.notify_all();
+  }
+  idle_cv_.notify_all();
+}
+
+void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf) {
+  if (map != map_) {
+    stop_global_ba();  // of the previous map
+    map_ = map;
+    detector_.reset();
+  }
+  Stopwatch clock;
+  std::optional<LoopMatch> loop;
+  std::string why;
+  size_t n_candidates = 0;
+  {
+    std::lock_guard lock(map->mutex());
+    const auto candidates = detector_.detect(*map, kf);
+    n_candidates = candidates.size();
+    if (!candidates.empty()) loop = detector_.verify(kf, candidates, why);
+  }
+  {
+    std::lock_guard lock(stats_mutex_);
+    stats_.detect_ms.push_back(clock.elapsed_ms());
+  }
+  if (!loop) {
+    if (n_candidates > 0) {
+      spdlog::debug("loop closing: keyframe {} (frame {}): {} consistent candidates, none verified: {}", kf->id(),
+                    kf->frame_index(), n_candidates, why);
+    }
+    return;
+  }
+  LoopClosureEvent ev;
+  ev.keyframe_id = kf->id();
+  ev.loop_keyframe_id = loop->loop_keyframe->id();
+  ev.frame_index = kf->frame_index();
+  ev.loop_frame_index = loop->loop_keyframe->frame_index();
+  ev.sim3_inliers = loop->sim3_inliers;
+  ev.matches = loop->matches;
+  ev.scale = loop->S_c_w.scale();
+  spdlog::info("loop detected: keyframe {} (frame {}) with keyframe {} (frame {}): {} Sim3 inliers, {} matches, "
+               "scale {:.3f}",
+               ev.keyframe_id, ev.frame_index, ev.loop_keyframe_id, ev.loop_frame_index, ev.sim3_inliers, ev.matches,
+               ev.scale);
+  clock.restart();
+  if (!correct_loop(*map, *loop)) {
+    spdlog::info("loop not closed: keyframe {} or {} was culled meanwhile", ev.keyframe_id, ev.loop_keyframe_id);
+    return;
+  }
+  const double correct_ms = clock.elapsed_ms();
+  detector_.loop_closed_at(kf->id());
+  {
+    std::lock_guard lock(stats_mutex_);
+    stats_.correct_ms.push_back(correct_ms);
+    stats_.loops.push_back(ev);
+  }
+  spdlog::info("loop closed: keyframe {} with keyframe {} in {:.0f} ms", ev.keyframe_id, ev.loop_keyframe_id,
+               correct_ms);
+  if (options_.global_ba_iterations > 0) start_global_ba(map);
+}
+
+bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
+  stop_global_ba();  // its result would undo this correction
+  PauseMapping pause(mapping_);
+  std::lock_guard lock(map.mutex());
+  map::KeyFrame* kf = loop.keyframe.get();
+  map::KeyFrame* loop_kf = loop.loop_keyframe.get();
+  if (kf->bad() || loop_kf->bad()) return false;
+  kf->update_connections();
+
+  // 1. The current keyframe's covisible group moves to the loop's Sim(3): each keeps its pose
+  //    relative to the current keyframe (S_i_w = T_i_c * S_c_w), each point its position
+  //    relative to the first group keyframe that sees it.
+  EssentialGraphInput eg;
+  eg.current = kf;
+  eg.loop = loop_kf;
+  std::vector<map::KeyFrame*> group = kf->covisibles_with_weight(1);
+  group.insert(group.begin(), kf);
+  const SE3 T_w_c = kf->T_w_c();
+  for (map::KeyFrame* k : group) {
+    const SE3 T_k_w = k->T_c_w();
+    eg.uncorrected_S_c_w[k] = Sim3(T_k_w);
+    eg.corrected_S_c_w[k] = k == kf ? loop.S_c_w : Sim3(T_k_w * T_w_c) * loop.S_c_w;
+  }
+  std::vector<map::MapPointPtr> moved_points;
+  for (map::KeyFrame* k : group) {
+    const Sim3 S_w_corrected = eg.corrected_S_c_w[k].inverse();
+    const Sim3& S_k_w = eg.uncorrected_S_c_w[k];
+    for (const auto& p : k->points()) {
+      if (!p || p->bad() || eg.point_corrected_by.count(p.get())) continue;
+      p->set_position(S_w_corrected * (S_k_w * p->position()));
+      eg.point_corrected_by[p.get()] = k;
+      moved_points.push_back(p);
+    }
+  }
+  for (map::KeyFrame* k : group) k->set_pose(eg.corrected_S_c_w[k].to_se3());
+  for (const auto& p : moved_points) {
+    if (!p->bad()) p->update_normal_and_depth();
+  }
+
+  // 2. Duplicates: the verified matches first, then the loop side's points projected into
+  //    every group keyframe; the loop side's point survives (it anchors the older map).
+  for (size_t i = 0; i < kf->size(); ++i) {
+    const map::MapPointPtr& loop_point = loop.matched[i];
+    if (!loop_point || loop_point->bad()) continue;
+    const map::MapPointPtr current = kf->point(i);
+    if (current && !current->bad()) {
+      if (current != loop_point) {
+        current->replace_with(loop_point);
+        map.erase_point(current.get());
+      }
+    } else if (!loop_point->is_in(kf)) {
+      loop_point->add_observation(kf, i);
+      kf->set_point(i, loop_point);
+      loop_point->update_descriptor();
+    }
+  }
+  int fused = 0;
+  for (map::KeyFrame* k : group) fused += fuse_points(map, *k, loop.loop_points, camera_, 4.0, FuseKeep::Projected);
+
+  // 3. Links the loop created: each group keyframe's new neighbours, not counting the group.
+  std::map<map::KeyFrame*, std::set<map::KeyFrame*>> before;
+  for (map::KeyFrame* k : group) {
+    const auto n = k->covisibles_with_weight(1);
+    before[k] = std::set<map::KeyFrame*>(n.begin(), n.end());
+  }
+  const std::set<map::KeyFrame*> group_set(group.begin(), group.end());
+  for (map::KeyFrame* k : group) {
+    k->update_connections();
+    for (const auto& [n, w] : k->connections()) {
+      if (!before[k].count(n) && !group_set.count(n)) eg.loop_connections[k].insert(n);
+    }
+  }
+
+  // 4. Essential graph in Sim(3); then the loop edge stays in the graph for later loops.
+  const EssentialGraphStats egs = optimize_essential_graph(map, eg);
+  kf->add_loop_edge(loop_kf);
+  loop_kf->add_loop_edge(kf);
+  {
+    std::lock_guard slock(stats_mutex_);
+    stats_.essential_graph_ms.push_back(egs.solve_ms);
+  }
+  size_t n_links = 0;
+  for (const auto& [k, links] : eg.loop_connections) n_links += links.size();
+  spdlog::info("loop correction: {} keyframes moved, {} points fused, {} new links; essential graph {} keyframes, "
+               "{} edges, cost {:.3g} -> {:.3g} in {:.0f} ms",
+               group.size(), fused, n_links, egs.nodes, egs.edges, egs.initial_cost, egs.final_cost, egs.solve_ms);
+  return true;
+}
+
+void LoopClosing::start_global_ba(const std::shared_ptr<map::Map>& map) {
+  if (!options_.local_mapping_thread) {
+    run_global_ba(map);
+    return;
+  }
+  std::lock_guard lock(gba_mutex_);
+  if (gba_thread_.joinable()) gba_thread_.join();
+  abort_gba_ = false;
+  gba_thread_ = std::thread([this, map] { run_global_ba(map); });
+}
+
+void LoopClosing::stop_global_ba() {
+  std::lock_guard lock(gba_mutex_);
+  if (!gba_thread_.joinable()) return;
+  abort_gba_ = true;
+  gba_thread_.join();
+}
+
+void LoopClosing::run_global_ba(const std::shared_ptr<map::Map>& map) {
+  Stopwatch clock;
+  GlobalBaProblem problem;
+  {
+    std::lock_guard lock(map->mutex());
+    problem = global_ba_snapshot(*map);
+  }
+  const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
+  if (!global_ba_solve(problem, intr, options_.global_ba_iterations, &abort_gba_)) {
+    spdlog::info("global bundle adjustment aborted (a new loop) after {:.0f} ms", clock.elapsed_ms());
+    std::lock_guard slock(stats_mutex_);
+    ++stats_.global_ba_aborted;
+    return;
+  }
+  GlobalBaMergeStats merged;
+  {
+    PauseMapping pause(mapping_);
+    std::lock_guard lock(map->mutex());
+    merged = global_ba_merge(*map, problem);
+  }
+  const double ms = clock.elapsed_ms();
+  spdlog::info("global bundle adjustment: {} keyframes, {} points in {:.0f} ms; {} keyframes and {} points created "
+               "meanwhile corrected through the spanning tree",
+               merged.keyframes_optimized, merged.points_optimized, ms, merged.keyframes_propagated,
+               merged.points_propagated);
+  std::lock_guard slock(stats_mutex_);
+  ++stats_.global_ba_completed;
+  stats_.global_ba_ms.push_back(ms);
+}
+
+}  // namespace darkslam::slam

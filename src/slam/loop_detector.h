@@ -1,0 +1,76 @@
+// Loop detection for loop closing (Mur-Artal et al. 2015, Sec. VII-A/B; ORB-SLAM2's DetectLoop
+// and ComputeSim3), with no thread and no map changes of its own:
+//
+// detect(): bag-of-words candidates from the map's keyframe database scoring above the lowest
+//   score of the keyframe's covisible neighbours, not connected to it, grouped with their
+//   covisible keyframes; a candidate is accepted once groups that share keyframes were found
+//   for 3 consecutive keyframes (covisibility consistency).
+// verify(): BoW-guided matches between map points -> Sim(3) RANSAC -> more matches by projecting
+//   with the Sim(3) -> Sim(3) refinement (>= 20 inliers) -> the loop keyframe's covisible points
+//   projected into the current keyframe (>= 40 matches in all).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/sim3.h"
+#include "geometry/camera.h"
+#include "map/map.h"
+#include "place/vocabulary.h"
+
+namespace darkslam::slam {
+
+struct LoopMatch {
+  map::KeyFramePtr keyframe;  // the current keyframe
+  map::KeyFramePtr loop_keyframe;
+  Sim3 S_c_w;  // the current keyframe's pose in the loop keyframe's world (its corrected pose)
+  std::vector<map::MapPointPtr> matched;      // per keypoint of the current keyframe: a loop point or null
+  std::vector<map::MapPointPtr> loop_points;  // points of the loop keyframe and its covisible keyframes
+  int sim3_inliers = 0;
+  int matches = 0;  // non-null entries of `matched`
+};
+
+struct LoopDetectorOptions {
+  int min_keyframes = 10;          // no detection in a map with fewer keyframes ...
+  int keyframes_after_loop = 10;   // ... or this soon after the last loop
+  int consistency = 3;             // consecutive consistent groups needed
+  int min_bow_matches = 20;
+  int min_sim3_inliers = 20;
+  int min_total_matches = 40;
+  uint64_t seed = 0;
+};
+
+class LoopDetector {
+ public:
+  LoopDetector(const geometry::PinholeCamera& camera, std::shared_ptr<const place::Vocabulary> vocabulary,
+               const LoopDetectorOptions& options);
+
+  // Consistent loop candidates for `kf` (empty: none). The caller holds the map mutex.
+  std::vector<map::KeyFramePtr> detect(const map::Map& map, const map::KeyFramePtr& kf);
+  // Geometric verification of the candidates; `why` says why none passed. The caller holds the
+  // map mutex.
+  std::optional<LoopMatch> verify(const map::KeyFramePtr& kf, const std::vector<map::KeyFramePtr>& candidates,
+                                  std::string& why) const;
+
+  // A loop was closed at this keyframe (detection pauses for keyframes_after_loop keyframes).
+  void loop_closed_at(uint64_t keyframe_id);
+  // Forget the consistency groups and the last loop (the map changed).
+  void reset();
+
+ private:
+  struct ConsistentGroup {
+    std::set<uint64_t> keyframes;
+    int consistency = 0;
+  };
+
+  const geometry::PinholeCamera& camera_;
+  std::shared_ptr<const place::Vocabulary> vocabulary_;
+  LoopDetectorOptions options_;
+  std::vector<ConsistentGroup> groups_;
+  std::optional<uint64_t> last_loop_keyframe_;
+};
+
+}  // namespace darkslam::slam
