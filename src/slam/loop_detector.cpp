@@ -142,7 +142,8 @@ std::vector<map::KeyFramePtr> LoopDetector::detect(const map::Map& map, const ma
         current.push_back({group.keyframes, consistency});
         continued[g] = true;
       }
-      if (consistency >= options_.consistency && !enough) {
+      // A group first seen counts 0, so k consecutive keyframes reach k - 1.
+      if (consistency >= options_.consecutive_keyframes - 1 && !enough) {
         accepted.push_back(cand);
         enough = true;
       }
@@ -168,7 +169,7 @@ std::optional<LoopMatch> LoopDetector::verify(const map::KeyFramePtr& kf, const 
     go.nn_ratio = 0.75;
     const auto bow_matches = feature::match_by_groups(f1, kf->bow_groups(), f2, cand->bow_groups(), go, &usable1, &usable2);
     if (static_cast<int>(bow_matches.size()) < options_.min_bow_matches) {
-      notes.push_back(fmt::format("kf {}: {} BoW matches", cand->id(), bow_matches.size()));
+      notes.push_back(fmt::format("kf {} (frame {}): {} BoW matches", cand->id(), cand->frame_index(), bow_matches.size()));
       continue;
     }
     // Correspondences in the two cameras' frames for the Sim(3) RANSAC.
@@ -194,8 +195,8 @@ std::optional<LoopMatch> LoopDetector::verify(const map::KeyFramePtr& kf, const 
     ro.seed = options_.seed + cand->id();
     const auto ransac = geometry::ransac_sim3(corr, K, ro);
     if (!ransac.ok) {
-      notes.push_back(fmt::format("kf {}: {} BoW matches, {} Sim3 RANSAC inliers", cand->id(), corr.size(),
-                                  ransac.n_inliers));
+      notes.push_back(fmt::format("kf {} (frame {}): {} BoW matches, {} Sim3 RANSAC inliers", cand->id(),
+                                  cand->frame_index(), corr.size(), ransac.n_inliers));
       continue;
     }
     // Guided matching with the hypothesis, then Sim(3) refinement on every match.

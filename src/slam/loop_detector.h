@@ -4,7 +4,8 @@
 // detect(): bag-of-words candidates from the map's keyframe database scoring above the lowest
 //   score of the keyframe's covisible neighbours, not connected to it, grouped with their
 //   covisible keyframes; a candidate is accepted once groups that share keyframes were found
-//   for 3 consecutive keyframes (covisibility consistency).
+//   for 3 consecutive keyframes (covisibility consistency, as the ORB-SLAM paper states it;
+//   ORB-SLAM2's code counts one more, 4 keyframes).
 // verify(): BoW-guided matches between map points -> Sim(3) RANSAC -> more matches by projecting
 //   with the Sim(3) -> Sim(3) refinement (>= 20 inliers) -> the loop keyframe's covisible points
 //   projected into the current keyframe (>= 40 matches in all).
@@ -36,7 +37,7 @@ struct LoopMatch {
 struct LoopDetectorOptions {
   int min_keyframes = 10;          // no detection in a map with fewer keyframes ...
   int keyframes_after_loop = 10;   // ... or this soon after the last loop
-  int consistency = 3;             // consecutive consistent groups needed
+  int consecutive_keyframes = 3;   // with consistent candidate groups, the current one included
   int min_bow_matches = 20;
   int min_sim3_inliers = 20;
   int min_total_matches = 40;

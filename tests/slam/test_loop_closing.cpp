@@ -1,0 +1,153 @@
+// Loop closing: the pieces it relies on (poses kept relative to keyframes, pausing local
+// mapping) and the whole thing on a rendered two-lap sequence of the room, with everything
+// inline so that the run is deterministic.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "eval/evaluate.h"
+#include "io/dataset.h"
+#include "io/settings.h"
+#include "map/map.h"
+#include "sim/render_dataset.h"
+#include "slam/reference_pose.h"
+#include "slam/system.h"
+#include "support/test_support.h"
+
+using namespace darkslam;
+
+namespace {
+
+std::shared_ptr<const feature::FrameFeatures> features(size_t n) {
+  std::vector<cv::KeyPoint> kps;
+  for (size_t i = 0; i < n; ++i) kps.emplace_back(cv::Point2f(10.f + static_cast<float>(i), 20.f), 31.f, 0.f, 1.f, 0);
+  return std::make_shared<feature::FrameFeatures>(feature::FrameFeatures::build_undistorted(
+      kps, cv::Mat::zeros(static_cast<int>(n), 32, CV_8U), feature::ScaleLevels(8, 1.2), {0, 640, 0, 480}));
+}
+
+SE3 pose(double yaw, const Vec3& t) { return SE3(Eigen::AngleAxisd(yaw, Vec3::UnitY()).toRotationMatrix(), t); }
+
+double distance(const SE3& a, const SE3& b) {
+  return (a.translation() - b.translation()).norm() + (a.quat().angularDistance(b.quat()));
+}
+
+}  // namespace
+
+TEST(ReferencePose, FollowsItsKeyframeAndItsParentOnceCulled) {
+  map::Map m(0);
+  auto kf0 = std::make_shared<map::KeyFrame>(0, 0, 0, features(4), pose(0, Vec3::Zero()));
+  auto kf1 = std::make_shared<map::KeyFrame>(1, 5, 5, features(4), pose(0.1, Vec3(-0.2, 0, 0)));
+  auto kf2 = std::make_shared<map::KeyFrame>(2, 9, 9, features(4), pose(0.2, Vec3(-0.4, 0, 0.1)));
+  kf1->set_parent(kf0.get());
+  kf2->set_parent(kf1.get());
+  const SE3 T_c_w = pose(0.15, Vec3(-0.3, 0.05, 0));
+  const SE3 T_c_r = T_c_w * kf1->T_c_w().inverse();
+  EXPECT_LT(distance(slam::pose_from_reference(*kf1, T_c_r), T_c_w), 1e-12);
+
+  // A correction moves kf1: the frame moves with it.
+  const SE3 correction = pose(0.05, Vec3(0.1, 0, 0));
+  kf1->set_pose(kf1->T_c_w() * correction);
+  EXPECT_LT(distance(slam::pose_from_reference(*kf1, T_c_r), T_c_w * correction), 1e-12);
+
+  // kf1 is culled, then kf0 moves: the frame follows kf0 through kf1's pose relative to it.
+  const SE3 T_c_w_now = slam::pose_from_reference(*kf1, T_c_r);
+  kf1->set_bad();
+  ASSERT_TRUE(kf1->bad());
+  EXPECT_EQ(kf2->parent(), kf0.get()) << "the child joins the grandparent";
+  const SE3 move0 = pose(-0.1, Vec3(0, 0.2, 0));
+  kf0->set_pose(kf0->T_c_w() * move0);
+  EXPECT_LT(distance(slam::pose_from_reference(*kf1, T_c_r), T_c_w_now * move0), 1e-12);
+}
+
+TEST(LocalMapping, PauseIsAcknowledgedAndStopsKeyframeIntake) {
+  slam::SlamOptions options;
+  options.local_mapping_thread = true;
+  geometry::PinholeCamera camera;
+  slam::LocalMapping mapping(options, camera);
+  mapping.set_map(std::make_shared<map::Map>(0));
+  mapping.start();
+  EXPECT_TRUE(mapping.accepts_keyframes());
+  mapping.pause();
+  EXPECT_FALSE(mapping.accepts_keyframes()) << "no keyframes while loop closing corrects the map";
+  mapping.pause();  // a second pauser (global BA) nests
+  mapping.resume();
+  EXPECT_FALSE(mapping.accepts_keyframes());
+  mapping.resume();
+  EXPECT_TRUE(mapping.accepts_keyframes());
+  mapping.stop();
+  mapping.pause();  // no thread: returns at once
+  mapping.resume();
+}
+
+namespace {
+
+// Frames per lap: 10 m of path at 20 Hz (ORB-SLAM2 tracks it; small enough for CI).
+constexpr int kLapFrames = 120;
+
+struct LapRun {
+  io::Trajectory trajectory;
+  slam::LoopStats loops;
+  size_t frames = 0;
+  size_t tracked = 0;
+};
+
+LapRun run_slam(const std::filesystem::path& root, bool loop_closing) {
+  auto dataset = io::open_dataset(root.string());
+  const geometry::PinholeCamera camera(*dataset->camera());
+  slam::SlamOptions options = slam::SlamOptions::from(io::Settings::load(root / "camera.yaml"));
+  options.local_mapping_thread = false;  // deterministic
+  options.loop_closing = loop_closing;
+  options.vocabulary = (test::source_dir() / "data" / "vocab" / "darkslam_k10_L5.dsv").string();
+  slam::System system(camera, options);
+  LapRun r;
+  while (auto f = dataset->next()) {
+    const auto out = system.process(f->image, f->t_ns, f->index);
+    ++r.frames;
+    r.tracked += out.T_w_c.has_value();
+  }
+  system.finish();
+  r.trajectory = system.frame_trajectory();
+  r.loops = system.loop_stats();
+  return r;
+}
+
+}  // namespace
+
+TEST(LoopClosing, TwoLapRoomClosesTheLoopAndReducesTheError) {
+  test::TempDir dir;
+  sim::RenderOptions ro;
+  ro.laps = 2;
+  ro.frames = kLapFrames * 2;
+  ro.lux = sim::lux_preset("bright");
+  ro.seed = 1;
+  ro.progress = false;
+  sim::render_dataset(dir / "room", ro);
+  const auto root = dir / "room";
+  auto gt = io::open_dataset(root.string())->ground_truth();
+  ASSERT_TRUE(gt.has_value());
+
+  const LapRun with = run_slam(root, true);
+  const LapRun without = run_slam(root, false);
+  ASSERT_FALSE(with.loops.loops.empty()) << "no loop closed";
+  const auto& loop = with.loops.loops.front();
+  // Detected when the second lap comes back to where the first one started.
+  EXPECT_GE(loop.frame_index, static_cast<size_t>(kLapFrames * 9 / 10));
+  EXPECT_LT(loop.loop_frame_index, static_cast<size_t>(kLapFrames / 4));
+  EXPECT_GE(loop.sim3_inliers, 20);
+  EXPECT_GE(loop.matches, 40);
+  EXPECT_EQ(with.loops.correct_ms.size(), with.loops.loops.size());
+  EXPECT_GE(with.loops.global_ba_completed, 1);
+  EXPECT_TRUE(without.loops.loops.empty());
+  // One pose per tracked frame, recomposed after the corrections.
+  EXPECT_EQ(with.trajectory.size(), with.tracked);
+  EXPECT_GT(with.tracked, with.frames * 9 / 10);
+
+  eval::EvalOptions eo;
+  eo.frames = eval::dataset_frame_span(root.string());
+  const double ate_with = eval::evaluate(with.trajectory, *gt, eo).ate_m.rmse;
+  const double ate_without = eval::evaluate(without.trajectory, *gt, eo).ate_m.rmse;
+  std::printf("loop at frame %zu with frame %zu; ATE RMSE %.4f m with loop closing, %.4f m without\n",
+              loop.frame_index, loop.loop_frame_index, ate_with, ate_without);
+  EXPECT_LT(ate_with, 0.7 * ate_without) << "ATE RMSE with loop closing " << ate_with << " m, without " << ate_without
+                                         << " m";
+}
