@@ -49,20 +49,20 @@ class KeyFrame {
   void update_connections();  // recount shared points, link with weight >= 15 (or the best one)
   void add_connection(KeyFrame* kf, int weight);
   void erase_connection(KeyFrame* kf);
-  const std::map<KeyFrame*, int>& connections() const { return connections_; }
+  const KeyFrameMap<int>& connections() const { return connections_; }
   std::vector<KeyFrame*> best_covisibles(size_t n) const;  // by decreasing weight
   std::vector<KeyFrame*> covisibles_with_weight(int min_weight) const;
   int weight(KeyFrame* kf) const;
 
   // Spanning tree.
   KeyFrame* parent() const { return parent_; }
-  const std::set<KeyFrame*>& children() const { return children_; }
+  const KeyFrameSet& children() const { return children_; }
   void set_parent(KeyFrame* parent);
 
   // Loop edges (loop closing): kept in the essential graph for good; such keyframes are never
   // culled.
   void add_loop_edge(KeyFrame* kf) { loop_edges_.insert(kf); }
-  const std::set<KeyFrame*>& loop_edges() const { return loop_edges_; }
+  const KeyFrameSet& loop_edges() const { return loop_edges_; }
 
   bool bad() const { return bad_; }
   // Removes the keyframe from the graph (children move to its parent) and from its points.
@@ -96,11 +96,11 @@ class KeyFrame {
   std::shared_ptr<const feature::FrameFeatures> features_;
   SE3 T_c_w_;
   std::vector<MapPointPtr> points_;
-  std::map<KeyFrame*, int> connections_;
+  KeyFrameMap<int> connections_;
   std::vector<std::pair<int, KeyFrame*>> ordered_;  // by decreasing weight
   KeyFrame* parent_ = nullptr;
-  std::set<KeyFrame*> children_;
-  std::set<KeyFrame*> loop_edges_;
+  KeyFrameSet children_;
+  KeyFrameSet loop_edges_;
   bool bad_ = false;
   SE3 T_c_parent_;
   place::BowVector bow_;

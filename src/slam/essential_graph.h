@@ -18,10 +18,10 @@ struct EssentialGraphInput {
   const map::KeyFrame* current = nullptr;  // the keyframe that closed the loop
   const map::KeyFrame* loop = nullptr;     // its match
   // The current keyframe's covisible group: poses after the loop correction, and before it.
-  std::map<map::KeyFrame*, Sim3> corrected_S_c_w;
-  std::map<map::KeyFrame*, Sim3> uncorrected_S_c_w;
+  map::KeyFrameMap<Sim3> corrected_S_c_w;
+  map::KeyFrameMap<Sim3> uncorrected_S_c_w;
   // Links that appeared with the loop: keyframe of the group -> newly connected keyframes.
-  std::map<map::KeyFrame*, std::set<map::KeyFrame*>> loop_connections;
+  map::KeyFrameMap<map::KeyFrameSet> loop_connections;
   // Points moved with the correction -> the group keyframe that moved them.
   std::map<const map::MapPoint*, map::KeyFrame*> point_corrected_by;
   int min_covisibility_weight = 100;

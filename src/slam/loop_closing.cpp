@@ -222,10 +222,10 @@ bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
   for (map::KeyFrame* k : group) fused += fuse_points(map, *k, loop.loop_points, camera_, 4.0, FuseKeep::Projected);
 
   // 3. Links the loop created: each group keyframe's new neighbours, not counting the group.
-  std::map<map::KeyFrame*, std::set<map::KeyFrame*>> before;
+  map::KeyFrameMap<map::KeyFrameSet> before;
   for (map::KeyFrame* k : group) {
     const auto n = k->covisibles_with_weight(1);
-    before[k] = std::set<map::KeyFrame*>(n.begin(), n.end());
+    before[k] = map::KeyFrameSet(n.begin(), n.end());
   }
   const std::set<map::KeyFrame*> group_set(group.begin(), group.end());
   for (map::KeyFrame* k : group) {
