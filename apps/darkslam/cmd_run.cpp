@@ -297,7 +297,7 @@ RunFn setup(CLI::App& sub) {
   sub.add_option("--fps", a->fps, "Frame rate for image folders (and to override video timestamps)");
   sub.add_option("--max-frames", a->max_frames, "Stop after this many frames (0: all)")->capture_default_str();
   sub.add_flag("--no-mapping-thread", a->no_thread,
-               "Run local mapping inline after each keyframe (slower, deterministic for a given seed)");
+               "Run local mapping and loop closing inline after each keyframe (slower, deterministic for a given seed)");
   sub.add_flag("--no-loop-closing", a->no_loop_closing,
                "Do not close loops (same as DarkSLAM.loopClosing: 0; loops are closed by default when a vocabulary "
                "is loaded)");
