@@ -20,6 +20,7 @@
 #include "io/settings.h"
 #include "io/state_log.h"
 #include "io/trajectory.h"
+#include "map/map_io.h"
 #include "slam/system.h"
 
 namespace fs = std::filesystem;
@@ -39,6 +40,10 @@ struct RunArgs {
   size_t max_frames = 0;
   bool no_thread = false;
   bool quiet = false;
+  size_t start_frame = 0;
+  std::string save_map;
+  std::string load_map;
+  bool localize_only = false;
 };
 
 nlohmann::json timing_json(const std::vector<double>& ms) {
@@ -84,12 +89,25 @@ int run(const RunArgs& a) {
   size_t n_frames = 0, n_tracked = 0, n_dropped = 0;
   std::optional<int64_t> first_t_ns, init_t_ns;
   std::string last_note;
-  Progress progress("run", a.max_frames ? std::min(a.max_frames, dataset->size()) : dataset->size(), !a.quiet);
+  // Saved and loaded maps (map/map_io.h).
+  std::optional<map::MapFileInfo> loaded;
+  size_t n_localized = 0;  // OK frames in the loaded map
+  double load_ms = 0;
+  if (a.start_frame > 0) {
+    if (auto* list = dynamic_cast<io::ImageListDataset*>(dataset.get())) {
+      list->seek(a.start_frame);
+    } else {
+      for (size_t i = 0; i < a.start_frame && dataset->next(); ++i) {
+      }
+    }
+  }
+  const size_t available = dataset->size() > a.start_frame ? dataset->size() - a.start_frame : 0;
+  Progress progress("run", a.max_frames ? std::min(a.max_frames, available) : available, !a.quiet);
   Stopwatch wall;
   enhance::EnhanceOutput enhanced;
 
   while (auto frame = dataset->next()) {
-    if (a.max_frames && frame->index >= a.max_frames) break;
+    if (a.max_frames && frame->index >= a.start_frame + a.max_frames) break;
     if (!first_t_ns) first_t_ns = frame->t_ns;
     if (a.realtime) {
       // Frames arrive at their timestamps; one that is already older than the next frame's
@@ -116,17 +134,26 @@ int run(const RunArgs& a) {
       spdlog::info("{}", io::describe(*cam));
       spdlog::info("{}", options.describe());
       system = std::make_unique<slam::System>(camera, options);
+      if (!a.load_map.empty()) {
+        Stopwatch load_clock;
+        loaded = system->load_map(a.load_map, a.localize_only);
+        load_ms = load_clock.elapsed_ms();
+        spdlog::info("loaded map {}: {} keyframes, {} points, {} bytes in {:.0f} ms{}", a.load_map,
+                     loaded->keyframes, loaded->points, loaded->bytes, load_ms,
+                     a.localize_only ? " (localization only)" : "");
+      }
     }
     const slam::FrameResult r = system->process(enhanced.gray, frame->t_ns, frame->index);
     t_enhance.push_back(enhance_ms);
     t_extract.push_back(r.extract_ms);
     t_track.push_back(r.track_ms);
-    t_total.push_back(total.elapsed_ms());
+    t_total.push_back(total.elapsed_ms() - (n_frames == 0 ? load_ms : 0.0));  // the map load is not frame time
     ++n_frames;
     states.push_back({frame->t_ns, r.outcome.state, r.outcome.map_id});
     if (r.T_w_c) {
       trajectory.push_back({frame->t_ns, *r.T_w_c});
       ++n_tracked;
+      n_localized += loaded && r.outcome.map_id == 0;
       if (!init_t_ns) init_t_ns = frame->t_ns;
     }
     if (!r.outcome.note.empty() && r.outcome.note != last_note) {
@@ -140,6 +167,13 @@ int run(const RunArgs& a) {
   progress.finish();
   if (n_frames == 0) fail("dataset {} has no frames to run on", a.dataset);
   system->finish();
+  std::optional<size_t> saved_bytes;
+  double save_ms = 0;
+  if (!a.save_map.empty()) {
+    Stopwatch save_clock;
+    saved_bytes = system->save_map(a.save_map);
+    save_ms = save_clock.elapsed_ms();
+  }
 
   io::write_trajectory(out_dir / "trajectory.txt", trajectory, io::TrajectoryFormat::Tum);
   io::write_state_log(out_dir / "states.txt", states);
@@ -170,6 +204,22 @@ int run(const RunArgs& a) {
                   {"points_created", ms.points_created},
                   {"points_culled", ms.points_culled},
                   {"keyframes_culled", ms.keyframes_culled}};
+  j["start_frame"] = a.start_frame;
+  if (loaded) {
+    j["loaded_map"] = {{"file", a.load_map},
+                       {"localize_only", a.localize_only},
+                       {"keyframes", loaded->keyframes},
+                       {"points", loaded->points},
+                       {"bytes", loaded->bytes},
+                       {"load_ms", load_ms},
+                       {"saved_map_id", loaded->map_id},
+                       {"frames_localized", n_localized},
+                       {"localized_fraction", static_cast<double>(n_localized) / static_cast<double>(n_frames)}};
+  }
+  if (saved_bytes) {
+    j["saved_map"] = {{"file", a.save_map}, {"map_id", m.map_id}, {"keyframes", m.keyframes},
+                      {"points", m.points}, {"bytes", *saved_bytes}, {"save_ms", save_ms}};
+  }
   io::write_text_atomic(out_dir / "summary.json", j.dump(2) + "\n");
 
   const Summary total = summarize(t_total);
@@ -178,6 +228,15 @@ int run(const RunArgs& a) {
              m.points);
   fmt::print("ms per frame (median): enhance {:.2f}, extract {:.2f}, track {:.2f}, total {:.2f}\n",
              summarize(t_enhance).median, summarize(t_extract).median, summarize(t_track).median, total.median);
+  if (loaded) {
+    fmt::print("loaded map {} ({} keyframes, {} points) in {:.0f} ms; {} frames localized in it ({:.1f}%)\n",
+               a.load_map, loaded->keyframes, loaded->points, load_ms, n_localized,
+               100.0 * static_cast<double>(n_localized) / static_cast<double>(n_frames));
+  }
+  if (saved_bytes) {
+    fmt::print("saved map {} ({} keyframes, {} points, {} bytes) in {:.0f} ms\n", a.save_map, m.keyframes, m.points,
+               *saved_bytes, save_ms);
+  }
   fmt::print("wrote {}/trajectory.txt, states.txt, keyframes.txt, summary.json\n", out_dir.string());
   return 0;
 }
@@ -197,7 +256,23 @@ RunFn setup(CLI::App& sub) {
                "Pace input to the timestamps and drop frames the tracker cannot keep up with");
   sub.add_option("--seed", a->seed, "Seed for RANSAC sampling")->capture_default_str();
   sub.add_option("--fps", a->fps, "Frame rate for image folders (and to override video timestamps)");
-  sub.add_option("--max-frames", a->max_frames, "Stop after this many frames (0: all)")->capture_default_str();
+  sub.add_option("--start-frame", a->start_frame,
+                 "Begin at this frame of the dataset (0-based; earlier frames are skipped, frame numbers and "
+                 "timestamps stay the dataset's)")
+      ->capture_default_str();
+  sub.add_option("--max-frames", a->max_frames, "Stop after this many frames from the start frame (0: all)")
+      ->capture_default_str();
+  sub.add_option("--save-map", a->save_map,
+                 "After the run, save the map to FILE (a versioned binary file, see README); when tracking "
+                 "started several maps, the current (last) one is saved");
+  auto* load = sub.add_option("--load-map", a->load_map,
+                              "Start in the map saved in FILE: tracking begins LOST and relocalizes in it; the "
+                              "trajectory is in that map's frame. The camera and the vocabulary must be the ones "
+                              "the map was built with. Without --localize-only the map is extended as usual");
+  sub.add_flag("--localize-only", a->localize_only,
+               "With --load-map: only localize in the loaded map (no new keyframes, no local mapping, no new "
+               "maps; a lost frame keeps relocalizing)")
+      ->needs(load);
   sub.add_flag("--no-mapping-thread", a->no_thread,
                "Run local mapping inline after each keyframe (slower, deterministic for a given seed)");
   sub.add_flag("-q,--quiet", a->quiet, "No progress line");

@@ -63,6 +63,22 @@ FrameFeatures FrameFeatures::build_undistorted(std::vector<cv::KeyPoint> keypoin
   return f;
 }
 
+FrameFeatures FrameFeatures::restore(std::vector<cv::KeyPoint> keypoints, std::vector<Vec2> undistorted_px,
+                                     cv::Mat descriptors, const ScaleLevels& levels, const ImageBounds& bounds) {
+  check_inputs(keypoints, descriptors, levels);
+  if (undistorted_px.size() != keypoints.size()) {
+    fail("frame features: {} undistorted points for {} keypoints", undistorted_px.size(), keypoints.size());
+  }
+  FrameFeatures f;
+  f.keypoints = std::move(keypoints);
+  f.undistorted_px = std::move(undistorted_px);
+  f.descriptors = std::move(descriptors);
+  f.levels = levels;
+  f.bounds = bounds;
+  f.assign_grid();
+  return f;
+}
+
 int FrameFeatures::cell_x(double x) const {
   return std::clamp(static_cast<int>(std::floor((x - bounds.min_x) * inv_cell_w_)), 0, kGridCols - 1);
 }

@@ -42,6 +42,11 @@ struct FrameFeatures {
   static FrameFeatures build_undistorted(std::vector<cv::KeyPoint> keypoints, cv::Mat descriptors,
                                          const ScaleLevels& levels, const ImageBounds& bounds);
 
+  // Same, with the undistorted positions given as they were computed (a saved map): the grid is
+  // rebuilt. Error also when undistorted_px and keypoints disagree in count.
+  static FrameFeatures restore(std::vector<cv::KeyPoint> keypoints, std::vector<Vec2> undistorted_px,
+                               cv::Mat descriptors, const ScaleLevels& levels, const ImageBounds& bounds);
+
   size_t size() const { return keypoints.size(); }
   bool empty() const { return keypoints.empty(); }
   int level(int i) const { return keypoints[static_cast<size_t>(i)].octave; }

@@ -94,6 +94,8 @@ class ImageListDataset : public Dataset {
   size_t size() const override { return entries_.size(); }
   std::optional<Frame> next() override;
   void rewind() override { cursor_ = 0; }
+  // The next frame next() returns will be `index` (past the end: none).
+  void seek(size_t index) { cursor_ = index < entries_.size() ? index : entries_.size(); }
   Frame load(size_t index);
   const std::vector<ImageEntry>& entries() const { return entries_; }
 

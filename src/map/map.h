@@ -34,6 +34,13 @@ class Map {
 
   uint64_t next_point_id() { return next_point_id_++; }
   uint64_t next_keyframe_id() { return next_keyframe_id_++; }
+  // The ids the next calls would hand out, without taking them; and setting them (a loaded map).
+  uint64_t peek_next_point_id() const { return next_point_id_.load(); }
+  uint64_t peek_next_keyframe_id() const { return next_keyframe_id_.load(); }
+  void set_next_ids(uint64_t keyframe_id, uint64_t point_id) {
+    next_keyframe_id_ = keyframe_id;
+    next_point_id_ = point_id;
+  }
 
   // A keyframe with its bag of words set also enters the database; erasing takes it out.
   void add_keyframe(const KeyFramePtr& kf);

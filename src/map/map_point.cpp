@@ -63,6 +63,16 @@ int MapPoint::predict_level(double distance, double log_scale_factor, int n_leve
   return std::clamp(level, 0, n_levels - 1);
 }
 
+void MapPoint::restore(const Derived& d, KeyFrame* reference) {
+  descriptor_ = d.descriptor;
+  normal_ = d.normal;
+  min_distance_ = d.min_distance;
+  max_distance_ = d.max_distance;
+  n_visible_ = d.n_visible;
+  n_found_ = d.n_found;
+  reference_ = reference;
+}
+
 void MapPoint::set_bad() {
   bad_ = true;
   for (const auto& [kf, idx] : observations_) kf->erase_point(idx);

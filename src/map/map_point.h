@@ -54,6 +54,18 @@ class MapPoint {
 
   KeyFrame* reference_keyframe() const { return reference_; }
 
+  // Every field the update_*() calls and tracking derive, as stored (raw distance bounds, before
+  // the 20% margins): for saving a map and restoring it exactly (map_io).
+  struct Derived {
+    Descriptor descriptor{};
+    Vec3 normal = Vec3::Zero();
+    double min_distance = 0, max_distance = 0;
+    int n_visible = 1, n_found = 1;
+  };
+  Derived derived() const { return {descriptor_, normal_, min_distance_, max_distance_, n_visible_, n_found_}; }
+  // Sets the derived fields and the reference keyframe (one of the observations, or nullptr).
+  void restore(const Derived& d, KeyFrame* reference);
+
   bool bad() const { return bad_; }
   // Detaches from every keyframe and marks the point bad (the Map erases it).
   void set_bad();

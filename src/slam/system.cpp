@@ -74,6 +74,31 @@ void System::finish() {
   mapping_->stop();
 }
 
+map::MapFileInfo System::load_map(const std::filesystem::path& file, bool localize_only) {
+  map::MapLoadOptions lo;
+  lo.map_id = 0;
+  lo.vocabulary = vocabulary_.get();
+  if (vocabulary_) {
+    lo.compute_bow = [this](map::KeyFrame& kf) {
+      BowData b = compute_bow(*vocabulary_, kf.features().descriptors);
+      kf.set_bow(std::move(b.bow), std::move(b.groups));
+    };
+  }
+  map::MapFileInfo info;
+  auto m = map::load_map(file, camera_, lo, &info);
+  tracking_->adopt_map(std::move(m));
+  if (localize_only) {
+    tracking_->set_localize_only(true);
+    mapping_->stop();
+  }
+  return info;
+}
+
+size_t System::save_map(const std::filesystem::path& file) {
+  mapping_->wait_idle();
+  return map::save_map(file, *tracking_->map(), camera_, vocabulary_.get());
+}
+
 io::Trajectory System::keyframe_trajectory() const {
   const auto& m = tracking_->map();
   io::Trajectory t;

@@ -11,6 +11,7 @@
 #include "feature/orb_extractor.h"
 #include "geometry/camera.h"
 #include "io/trajectory.h"
+#include "map/map_io.h"
 #include "place/vocabulary.h"
 #include "slam/local_mapping.h"
 #include "slam/options.h"
@@ -43,6 +44,15 @@ class System {
   FrameResult process(const cv::Mat& gray, int64_t t_ns, size_t index);
   // Lets local mapping finish its queue and stops it.
   void finish();
+
+  // Starts in the map saved in `file` (call before the first frame; see map/map_io.h): tracking
+  // begins LOST in it and relocalizes with its keyframe database, rebuilt from the keyframes'
+  // descriptors with this run's vocabulary. localize_only: no new keyframes, no local mapping,
+  // no new maps. Error naming the file for a bad file, another camera or another vocabulary.
+  map::MapFileInfo load_map(const std::filesystem::path& file, bool localize_only);
+  // Writes the current map to `file` (after local mapping has finished its queue); returns the
+  // file size in bytes.
+  size_t save_map(const std::filesystem::path& file);
 
   // Keyframe poses T_w_c of the current map, in time order.
   io::Trajectory keyframe_trajectory() const;

@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "common/error.h"
 #include "feature/matcher.h"
 #include "optimize/bundle_adjuster.h"
 #include "optimize/pose_optimizer.h"
@@ -50,8 +51,19 @@ void Tracking::start_new_map(const std::string& why) {
   if (why != "start") spdlog::info("tracking: new map {} ({})", map_->id(), why);
 }
 
+void Tracking::adopt_map(std::shared_ptr<map::Map> m) {
+  if (frames_seen_) fail("tracking: a map can only be loaded before the first frame");
+  start_new_map("start");
+  maps_.assign(1, m);
+  map_ = std::move(m);
+  mapping_.set_map(map_);
+  state_ = io::TrackingState::Lost;
+  lost_frames_ = 0;
+}
+
 TrackOutcome Tracking::track(Frame frame) {
   TrackOutcome out;
+  frames_seen_ = true;
   if (state_ == io::TrackingState::Lost) {
     RelocalizationResult reloc;
     ensure_bow(frame);
@@ -70,7 +82,7 @@ TrackOutcome Tracking::track(Frame frame) {
       ++lost_frames_;
       const double lost_s = lost_frames_ / options_.frame_rate_hz;
       const bool small_map = map_->n_keyframes() <= 5;
-      if (small_map || lost_s > options_.lost_seconds_before_new_map) {
+      if (!localize_only_ && (small_map || lost_s > options_.lost_seconds_before_new_map)) {
         start_new_map(small_map ? "lost with a map of 5 keyframes or fewer"
                                 : fmt::format("no relocalization for {:.1f} s", lost_s));
       } else {
@@ -112,7 +124,7 @@ TrackOutcome Tracking::track(Frame frame) {
   } else {
     velocity_.reset();  // after relocalization or dropped frames: no reliable velocity
   }
-  if (need_new_keyframe(frame, inliers)) {
+  if (!localize_only_ && need_new_keyframe(frame, inliers)) {
     create_keyframe(frame);
     out.new_keyframe = true;
   }

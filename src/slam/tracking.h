@@ -39,6 +39,13 @@ class Tracking {
   bool initializing() const { return state_ == io::TrackingState::NotInitialized; }
   TrackOutcome track(Frame frame);
 
+  // Starts in a loaded map instead of an empty one (before the first frame): tracking begins
+  // LOST in it and relocalizes against its keyframes. The map becomes map 0 of the run.
+  void adopt_map(std::shared_ptr<map::Map> map);
+  // Localization only: no new keyframes and no new maps; a lost tracker keeps relocalizing.
+  void set_localize_only(bool on) { localize_only_ = on; }
+  bool localize_only() const { return localize_only_; }
+
   const std::shared_ptr<map::Map>& map() const { return map_; }
   const std::vector<std::shared_ptr<map::Map>>& maps() const { return maps_; }
   // Frame index at which the current map was initialized (for "time to initialize").
@@ -80,6 +87,8 @@ class Tracking {
   int lost_frames_ = 0;
   std::optional<size_t> last_reloc_frame_;
   std::optional<size_t> first_init_frame_;
+  bool localize_only_ = false;
+  bool frames_seen_ = false;
 };
 
 }  // namespace darkslam::slam
