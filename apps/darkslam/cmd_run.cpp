@@ -173,6 +173,11 @@ int run(const RunArgs& a) {
     Stopwatch save_clock;
     saved_bytes = system->save_map(a.save_map);
     save_ms = save_clock.elapsed_ms();
+    if (system->current_map().keyframes == 0) {
+      spdlog::warn("saved map {} is empty: the current map {} has no keyframes (tracking lost the previous map and "
+                   "has not initialized a new one)",
+                   a.save_map, system->current_map().map_id);
+    }
   }
 
   io::write_trajectory(out_dir / "trajectory.txt", trajectory, io::TrajectoryFormat::Tum);
