@@ -1,4 +1,3 @@
-find_package(ZLIB REQUIRED)
 darkslam_module(map
   SOURCES map_point.cpp keyframe.cpp map.cpp map_io.cpp
-  DEPS darkslam::common darkslam::io darkslam::feature darkslam::place darkslam::geometry ZLIB::ZLIB)
+  DEPS darkslam::common darkslam::io darkslam::feature darkslam::place darkslam::geometry)

@@ -2,7 +2,6 @@
 #include "map/map_io.h"
 
 #include <fmt/format.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <bit>
@@ -14,6 +13,7 @@
 
 #include "common/error.h"
 #include "io/atomic_file.h"
+#include "io/binary.h"
 
 namespace fs = std::filesystem;
 
@@ -27,53 +27,7 @@ constexpr size_t kHeader = 8 + 4 + 8;  // magic, version, payload size
 constexpr size_t kTrailer = 4;         // crc32
 constexpr uint64_t kNone = std::numeric_limits<uint64_t>::max();
 
-uint32_t crc32_of(const uint8_t* data, size_t size) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  while (size > 0) {
-    const auto chunk = static_cast<uInt>(std::min<size_t>(size, 1u << 30));
-    crc = crc32(crc, data, chunk);
-    data += chunk;
-    size -= chunk;
-  }
-  return static_cast<uint32_t>(crc);
-}
-
-class Writer {
- public:
-  explicit Writer(std::vector<uint8_t>& out) : out_(out) {}
-  template <typename T>
-  void put(T v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    if constexpr (sizeof(T) == 4) {
-      le(std::bit_cast<uint32_t>(v), 4);
-    } else {
-      static_assert(sizeof(T) == 8);
-      le(std::bit_cast<uint64_t>(v), 8);
-    }
-  }
-  void u32(uint32_t v) { put(v); }
-  void u64(uint64_t v) { put(v); }
-  void i32(int32_t v) { put(v); }
-  void i64(int64_t v) { put(v); }
-  void f32(float v) { put(v); }
-  void f64(double v) { put(v); }
-  void bytes(const void* p, size_t n) {
-    if (n == 0) return;
-    const size_t at = out_.size();
-    out_.resize(at + n);
-    std::memcpy(out_.data() + at, p, n);
-  }
-  size_t size() const { return out_.size(); }
-  void patch_u64(size_t at, uint64_t v) {
-    for (int i = 0; i < 8; ++i) out_[at + static_cast<size_t>(i)] = static_cast<uint8_t>(v >> (8 * i));
-  }
-
- private:
-  void le(uint64_t v, int n) {
-    for (int i = 0; i < n; ++i) out_.push_back(static_cast<uint8_t>(v >> (8 * i)));
-  }
-  std::vector<uint8_t>& out_;
-};
+using Writer = io::ByteWriter;
 
 // Reads fields, failing with "<what>: corrupt: ..." past the end of its range (the checksum
 // has passed by then, so that means a file written wrongly, not a damaged one).
@@ -275,7 +229,7 @@ std::vector<uint8_t> serialize_map(const Map& map, const geometry::PinholeCamera
   }
 
   w.patch_u64(size_at, out.size() - kHeader);
-  w.u32(crc32_of(out.data() + 8, out.size() - 8));
+  w.u32(io::crc32_of(out.data() + 8, out.size() - 8));
   return out;
 }
 
@@ -328,7 +282,7 @@ std::shared_ptr<Map> deserialize_map(std::span<const uint8_t> bytes, const std::
   }
   const size_t end = kHeader + static_cast<size_t>(payload);
   const uint32_t stored = Reader(bytes.data(), end, end + kTrailer, what).u32();
-  const uint32_t computed = crc32_of(bytes.data() + 8, end - 8);
+  const uint32_t computed = io::crc32_of(bytes.data() + 8, end - 8);
   if (stored != computed) {
     fail("{}: corrupt: checksum mismatch (stored crc32 {:08x}, computed {:08x})", what, stored, computed);
   }

@@ -16,7 +16,6 @@
 // Leaves (nodes without children) are the words, numbered in node order, so nothing else is
 // stored. At k = 10, L = 5 and ~100 000 words the file is about 5 MB and loads in milliseconds.
 #include <fmt/format.h>
-#include <zlib.h>
 
 #include <bit>
 #include <cmath>
@@ -26,6 +25,7 @@
 
 #include "common/error.h"
 #include "io/atomic_file.h"
+#include "io/binary.h"
 #include "place/vocabulary.h"
 
 namespace fs = std::filesystem;
@@ -39,37 +39,7 @@ constexpr uint32_t kVersion = 1;
 constexpr size_t kFixedHeader = 9 * 4 + 3 * 8;  // header bytes before the description
 constexpr size_t kPreamble = 16;                // magic, version, header size
 
-uint32_t crc32_of(const uint8_t* data, size_t size) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  while (size > 0) {
-    const auto chunk = static_cast<uInt>(std::min<size_t>(size, 1u << 30));
-    crc = crc32(crc, data, chunk);
-    data += chunk;
-    size -= chunk;
-  }
-  return static_cast<uint32_t>(crc);
-}
-
-class Writer {
- public:
-  explicit Writer(std::vector<uint8_t>& out) : out_(out) {}
-  void u32(uint32_t v) {
-    for (int i = 0; i < 4; ++i) out_.push_back(static_cast<uint8_t>(v >> (8 * i)));
-  }
-  void u64(uint64_t v) {
-    for (int i = 0; i < 8; ++i) out_.push_back(static_cast<uint8_t>(v >> (8 * i)));
-  }
-  void f64(double v) { u64(std::bit_cast<uint64_t>(v)); }
-  void bytes(const void* p, size_t n) {
-    if (n == 0) return;
-    const size_t at = out_.size();
-    out_.resize(at + n);
-    std::memcpy(out_.data() + at, p, n);
-  }
-
- private:
-  std::vector<uint8_t>& out_;
-};
+using Writer = io::ByteWriter;
 
 // Reads fields from a buffer whose size has been checked by the caller.
 class Reader {
@@ -156,7 +126,7 @@ std::vector<uint8_t> Vocabulary::serialize() const {
   for (size_t i = 1; i < n_nodes(); ++i) w.u32(parent_[i]);
   w.bytes(descriptors_.data(), descriptors_.size());
   for (double weight : word_weight_) w.f64(weight);
-  w.u32(crc32_of(out.data() + 8, out.size() - 8));
+  w.u32(io::crc32_of(out.data() + 8, out.size() - 8));
   return out;
 }
 
@@ -234,7 +204,7 @@ Vocabulary Vocabulary::deserialize(std::span<const uint8_t> bytes, const std::st
     fail("{}: truncated: {} bytes, shorter than the header", what, bytes.size());
   }
   const uint32_t stored = stored_checksum(bytes);
-  const uint32_t computed = crc32_of(bytes.data() + 8, bytes.size() - 12);
+  const uint32_t computed = io::crc32_of(bytes.data() + 8, bytes.size() - 12);
   if (stored != computed) {
     fail("{}: corrupt: checksum mismatch (stored crc32 {:08x}, computed {:08x})", what, stored, computed);
   }
