@@ -208,8 +208,15 @@ void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypo
   for (int l = 0; l < n_levels(); ++l) {
     const Level& lv = work_[l];
     const float s = levels_.scale[l];
+    // cv::resize aligns pixel centres: level pixel x covers level-0 (x + 0.5) * r - 0.5, where
+    // r is the ratio of the actual image sizes (sizes are rounded, so r differs from s and per
+    // axis). ORB-SLAM2's pt * s puts coarse-level keypoints up to ~1.4 px up and left of the
+    // corner (test CoarseLevelPositionsAreUnbiased).
+    const float rx = static_cast<float>(gray.cols) / static_cast<float>(lv.smoothed.cols);
+    const float ry = static_cast<float>(gray.rows) / static_cast<float>(lv.smoothed.rows);
     for (const cv::KeyPoint& kp : lv.keypoints) {
-      keypoints.emplace_back(kp.pt * s, kOrbPatchSize * s, kp.angle, kp.response, l);
+      const cv::Point2f pt0 = l == 0 ? kp.pt : cv::Point2f((kp.pt.x + 0.5f) * rx - 0.5f, (kp.pt.y + 0.5f) * ry - 0.5f);
+      keypoints.emplace_back(pt0, kOrbPatchSize * s, kp.angle, kp.response, l);
     }
     if (!lv.keypoints.empty()) {
       lv.descriptors.copyTo(descriptors.rowRange(row, row + static_cast<int>(lv.keypoints.size())));

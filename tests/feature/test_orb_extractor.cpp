@@ -328,6 +328,67 @@ TEST(OrbExtractor, ScaleChangeMovesFeaturesAcrossPyramidLevels) {
   EXPECT_GE(near_two, matched * 8 / 10) << "octave difference 2 +- 1";
 }
 
+// Keypoints found on coarse levels must land where the corner is in the input image. White
+// squares on grey at known sub-pixel positions (anti-aliased by 8x8 supersampling); FAST's own
+// offset at a corner points into the square, so it cancels over the four corners of all squares,
+// and what remains per level is the error of mapping level coordinates to the input image
+// (pt * scale, as ORB-SLAM2 does, is 0.3-1.5 px off here, growing with the level).
+TEST(OrbExtractor, CoarseLevelPositionsAreUnbiased) {
+  constexpr int kW = 640, kH = 480, kSuper = 8, kSide = 44;
+  std::vector<cv::Point2f> corners;
+  cv::Mat big(kH * kSuper, kW * kSuper, CV_8UC1, cv::Scalar(60));
+  cv::RNG rng(7);
+  for (int gy = 0; gy < 5; ++gy) {
+    for (int gx = 0; gx < 7; ++gx) {
+      const float x0 = 30.0f + 84.0f * static_cast<float>(gx) + rng.uniform(0.0f, 20.0f);
+      const float y0 = 30.0f + 84.0f * static_cast<float>(gy) + rng.uniform(0.0f, 20.0f);
+      // Square covering [x0, x0 + side] in continuous coordinates where pixel i spans [i - 0.5, i + 0.5].
+      const cv::Point p0(cvRound((x0 + 0.5f) * kSuper), cvRound((y0 + 0.5f) * kSuper));
+      const cv::Point p1(p0.x + kSide * kSuper, p0.y + kSide * kSuper);
+      cv::rectangle(big, cv::Rect(p0, p1), cv::Scalar(200), cv::FILLED);
+      const float ax = static_cast<float>(p0.x) / kSuper - 0.5f, ay = static_cast<float>(p0.y) / kSuper - 0.5f;
+      for (float cx : {ax, ax + kSide})
+        for (float cy : {ay, ay + kSide}) corners.emplace_back(cx, cy);
+    }
+  }
+  cv::Mat image;
+  cv::resize(big, image, cv::Size(kW, kH), 0, 0, cv::INTER_AREA);
+
+  OrbExtractorOptions options;
+  options.n_features = 2000;
+  OrbExtractor extractor(options);
+  Extracted e;
+  extractor.extract(image, e.keypoints, e.descriptors);
+  std::vector<cv::Point2d> sum(static_cast<size_t>(extractor.n_levels()));
+  std::vector<int> count(static_cast<size_t>(extractor.n_levels()), 0);
+  for (const cv::KeyPoint& kp : e.keypoints) {
+    const double reach = 2.5 * extractor.scale_factors()[static_cast<size_t>(kp.octave)];
+    const cv::Point2f* nearest = nullptr;
+    double best = reach * reach;
+    for (const cv::Point2f& c : corners) {
+      const cv::Point2f d = kp.pt - c;
+      const double d2 = d.dot(d);
+      if (d2 < best) best = d2, nearest = &c;
+    }
+    if (!nearest) continue;
+    sum[static_cast<size_t>(kp.octave)] += cv::Point2d(kp.pt - *nearest);
+    ++count[static_cast<size_t>(kp.octave)];
+  }
+  int checked = 0;
+  for (int l = 1; l < extractor.n_levels(); ++l) {
+    const size_t i = static_cast<size_t>(l);
+    if (count[i] < 40) continue;
+    ++checked;
+    const cv::Point2d mean = sum[i] / count[i];
+    // A tenth of a level pixel is left of FAST's own offsets (0.04-0.10 measured); pt * scale
+    // gives 0.2-0.5 of one.
+    const double tolerance = 0.15 * extractor.scale_factors()[i];
+    EXPECT_LT(std::abs(mean.x), tolerance) << "level " << l << ", " << count[i] << " corners";
+    EXPECT_LT(std::abs(mean.y), tolerance) << "level " << l << ", " << count[i] << " corners";
+  }
+  EXPECT_GE(checked, 5) << "levels with at least 40 corner keypoints";
+}
+
 // A strongly textured quadrant must not take the features of the rest of the image.
 TEST(OrbExtractor, FeaturesAreSpreadOverTheImage) {
   cv::Mat image = test::noise_texture({640, 480}, 25, 11);
