@@ -27,6 +27,10 @@ darkslam::app::RunFn setup(CLI::App& sub) {
   sub.add_option("--trajectory", o.trajectory,
                  "Camera path: rectangle (hand-held loop around the room's centre, 3.2 x 2.4 m) [default rectangle]")
       ->check(CLI::IsMember({"rectangle"}));
+  sub.add_option("--gaze", o.gaze,
+                 "Where the camera looks: centre (the table in the middle of the room), forward (along the path, as a "
+                 "robot's camera) or outward (sideways at the walls) [default centre]")
+      ->check(CLI::IsMember({"centre", "forward", "outward"}));
   sub.add_option("--laps", o.laps, "Laps of the path over the sequence [count, default 2]")->check(CLI::Range(1, 100));
   sub.add_option("--fps", o.fps, "Frame rate [Hz, default 20]")->check(CLI::Range(0.1, 1000.0));
   sub.add_option("--frames", o.frames, "Number of frames [count, default 400]")->check(CLI::Range(1, 1000000));

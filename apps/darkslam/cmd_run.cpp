@@ -130,6 +130,7 @@ int run(const RunArgs& a) {
   options.seed = a.seed;
   if (a.no_thread) options.local_mapping_thread = false;
   if (a.no_loop_closing) options.loop_closing = false;
+  if (a.realtime) options.pace_while_mapping = false;
 
   enhance::EnhancerOptions eopt;
   eopt.models_dir = a.models;

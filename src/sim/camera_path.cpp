@@ -30,6 +30,27 @@ struct Wobble {
 };
 }  // namespace
 
+Gaze parse_gaze(const std::string& name) {
+  if (name == "centre") return Gaze::Centre;
+  if (name == "forward") return Gaze::Forward;
+  if (name == "outward") return Gaze::Outward;
+  fail("unknown gaze '{}' (expected centre, forward or outward)", name);
+}
+
+std::string to_string(Gaze gaze) {
+  switch (gaze) {
+    case Gaze::Centre: return "centre";
+    case Gaze::Forward: return "forward";
+    case Gaze::Outward: return "outward";
+  }
+  return "?";
+}
+
+Vec3 RectanglePath::tangent(double s_m) const {
+  constexpr double kStep_m = 1e-4;  // the path is C1 (straight pieces meet arcs tangentially)
+  return (position(s_m + kStep_m) - position(s_m - kStep_m)).normalized();
+}
+
 double RectanglePath::perimeter_m() const {
   const double r = corner_radius_m;
   return 4.0 * (half_x_m - r) + 4.0 * (half_y_m - r) + 2.0 * kPi * r;
@@ -101,7 +122,15 @@ std::vector<SE3> rectangle_trajectory(const RectanglePath& path, const std::vect
   std::vector<SE3> poses;
   for (double t : t_s) {
     const Vec3 p = path.position(speed * t);
-    const Vec3 target = path.target_w + Vec3(gaze_x(t), gaze_y(t), gaze_z(t));
+    Vec3 look_w = path.target_w;
+    if (path.gaze != Gaze::Centre) {
+      const Vec3 ahead = path.tangent(speed * t);
+      // Counter-clockwise seen from above: the outside is on the right.
+      const Vec3 direction = path.gaze == Gaze::Forward ? ahead : Vec3(ahead.y(), -ahead.x(), 0.0);
+      look_w = p + path.gaze_distance_m * direction;
+      look_w.z() = path.target_w.z();
+    }
+    const Vec3 target = look_w + Vec3(gaze_x(t), gaze_y(t), gaze_z(t));
     const Mat33 R_w_c = look_at(p, target);
     const Mat33 shake = (Eigen::AngleAxisd(yaw(t), Vec3::UnitY()) * Eigen::AngleAxisd(pitch(t), Vec3::UnitX()) *
                          Eigen::AngleAxisd(roll(t), Vec3::UnitZ()))

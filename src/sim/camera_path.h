@@ -16,6 +16,12 @@
 
 namespace darkslam::sim {
 
+// Where the camera looks on the way round: at the room's centre (the table), ahead along the
+// path (a robot's camera), or out at the walls (sideways).
+enum class Gaze { Centre, Forward, Outward };
+Gaze parse_gaze(const std::string& name);  // "centre", "forward", "outward"; Error otherwise
+std::string to_string(Gaze gaze);
+
 struct RectanglePath {
   double half_x_m = 1.6;
   double half_y_m = 1.2;
@@ -24,11 +30,15 @@ struct RectanglePath {
   Vec3 target_w = Vec3(0.0, 0.0, 0.8);  // where the camera looks, on average
   double shake_deg = 1.5;               // amplitude scale of the hand-held rotation shake
   double bob_m = 0.015;                 // amplitude of the vertical walking bob
+  Gaze gaze = Gaze::Centre;
+  double gaze_distance_m = 2.0;         // forward/outward: the point looked at, this far ahead
 
   double perimeter_m() const;
   // Position on the path (no shake) at arc length s (any value; wraps around), starting in
   // the middle of the edge y = -half_y and running counter-clockwise seen from above.
   Vec3 position(double s_m) const;
+  // Unit direction of travel at arc length s (horizontal).
+  Vec3 tangent(double s_m) const;
 };
 
 // Camera poses T_w_c at times t_s (seconds) for `laps` laps completed over `duration_s`.

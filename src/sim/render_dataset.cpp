@@ -42,6 +42,7 @@ double lux_preset(const std::string& name) {
 void RenderOptions::validate() const {
   if (scene != "room") fail("unknown scene '{}' (expected room)", scene);
   if (trajectory != "rectangle") fail("unknown trajectory '{}' (expected rectangle)", trajectory);
+  parse_gaze(gaze);
   if (laps < 1 || laps > 100) fail("--laps must be within 1..100");
   if (!(fps > 0 && fps <= 1000)) fail("--fps must be within (0, 1000] Hz");
   if (frames < 1 || frames > 1000000) fail("--frames must be within 1..1000000");
@@ -56,9 +57,9 @@ void RenderOptions::validate() const {
 }
 
 std::string RenderOptions::describe() const {
-  return fmt::format("scene {}, trajectory {} ({} laps), {} frames at {} Hz, {} lx, seed {}; camera f/{}, exposure {} s, "
+  return fmt::format("scene {}, trajectory {} ({} laps, gaze {}), {} frames at {} Hz, {} lx, seed {}; camera f/{}, exposure {} s, "
                      "pixel {} um, QE {}, motion blur {}; sensor: {}",
-                     scene, trajectory, laps, frames, fps, lux, seed, camera.f_number,
+                     scene, trajectory, laps, gaze, frames, fps, lux, seed, camera.f_number,
                      camera.exposure_time_s > 0 ? camera.exposure_time_s : 1.0 / fps, camera.pixel_pitch_um,
                      camera.quantum_efficiency,
                      blur_samples > 1 ? fmt::format("{} samples", blur_samples) : std::string("off"), sensor.describe());
@@ -130,13 +131,15 @@ RenderReport render_dataset(const fs::path& out_dir, const RenderOptions& option
     trajectory.push_back({t_ns, SE3()});
   }
   const double duration_s = options.frames / options.fps;
-  const auto poses = rectangle_trajectory(RectanglePath{}, t_s, duration_s, options.laps, options.seed);
+  RectanglePath path;
+  path.gaze = parse_gaze(options.gaze);
+  const auto poses = rectangle_trajectory(path, t_s, duration_s, options.laps, options.seed);
   // Views over each exposure interval for the motion blur (the path is smooth in time).
   const int blur_n = options.blur_samples > 1 ? options.blur_samples : 0;
   std::vector<double> sub_t_s;
   for (double t : t_s)
     for (int j = 0; j < blur_n; ++j) sub_t_s.push_back(t + ((j + 0.5) / blur_n - 0.5) * report.exposure_time_s);
-  const auto sub_poses = rectangle_trajectory(RectanglePath{}, sub_t_s, duration_s, options.laps, options.seed);
+  const auto sub_poses = rectangle_trajectory(path, sub_t_s, duration_s, options.laps, options.seed);
   for (size_t i = 0; i < poses.size(); ++i) trajectory[i].T_w_c = poses[i];
   io::ensure_directory(out_dir / "rgb");
   io::write_trajectory(out_dir / "groundtruth.txt", trajectory, io::TrajectoryFormat::Tum);

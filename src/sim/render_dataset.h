@@ -43,6 +43,7 @@ double lux_preset(const std::string& name);  // Error for an unknown name
 struct RenderOptions {
   std::string scene = "room";
   std::string trajectory = "rectangle";
+  std::string gaze = "centre";  // rectangle: centre, forward or outward (sim::Gaze)
   int laps = 2;
   double fps = 20.0;       // [Hz]
   int frames = 400;

@@ -69,6 +69,11 @@ void LocalMapping::wait_idle() {
   idle_cv_.wait(lock, [this] { return (queue_.empty() && !processing_) || !thread_.joinable(); });
 }
 
+bool LocalMapping::wait_accepts_keyframes(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock lock(queue_mutex_);
+  return idle_cv_.wait_until(lock, deadline, [this] { return accepts_keyframes() || !thread_.joinable(); });
+}
+
 void LocalMapping::pause() {
   std::unique_lock lock(queue_mutex_);
   ++pause_requests_;
@@ -83,6 +88,7 @@ void LocalMapping::resume() {
     if (pause_requests_ > 0) --pause_requests_;
   }
   queue_cv_.notify_all();
+  idle_cv_.notify_all();
 }
 
 MappingStats LocalMapping::stats() const {

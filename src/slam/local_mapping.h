@@ -10,6 +10,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -57,6 +58,8 @@ class LocalMapping {
   bool accepts_keyframes() const { return !busy_.load() && pause_requests_.load() == 0; }
   // Blocks until the thread has finished its queue and stopped between keyframes (at once
   // when there is no thread); it stays paused until every pause() is matched by a resume().
+  // Blocks until accepts_keyframes() (true) or `deadline` (false); at once without a thread.
+  bool wait_accepts_keyframes(std::chrono::steady_clock::time_point deadline);
   void pause();
   void resume();
   size_t queue_size() const;

@@ -48,10 +48,12 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 std::string SlamOptions::describe() const {
   return fmt::format(
       "{}\ninit: {}x features, min parallax {} deg, min triangulated {}, window {} px, ref frame kept {} frames\n"
-      "tracking: min inliers {}, keyframe ref ratio {}, {} Hz; mapping: BA {} iterations, {} covisibles; seed {}\n"
+      "tracking: min inliers {}, keyframe ref ratio {}, {} Hz, {}; mapping: BA {} iterations, {} covisibles; seed {}\n"
       "loop closing: {}, global BA {} iterations; final frame poses: {}",
       extractor.describe(), init_features_factor, two_view.min_parallax_deg, two_view.min_triangulated,
       init_search_window, init_max_frames, min_inliers_tracking, keyframe_ref_ratio, frame_rate_hz,
+      pace_while_mapping && local_mapping_thread ? "frames at their timestamps' pace while mapping is busy"
+                                                 : "frames as they come",
       local_ba_iterations, covisible_for_triangulation, seed, loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
       refine_frame_poses ? fmt::format("refined against the final map (up to {} matches per frame)", refine_max_observations)
                          : "recomposed from reference keyframes");

@@ -66,6 +66,7 @@ void Tracking::adopt_map(std::shared_ptr<map::Map> m) {
 TrackOutcome Tracking::track(Frame frame) {
   TrackOutcome out;
   frames_seen_ = true;
+  pace_to_mapping(frame);
   if (state_ == io::TrackingState::Lost) {
     RelocalizationResult reloc;
     ensure_bow(frame);
@@ -266,8 +267,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
       map_->add_point(p);
     }
   }
-  mapping_.insert_keyframe(kf0);
-  mapping_.insert_keyframe(kf1);
+  insert_keyframes({kf0, kf1}, frame.t_ns);
 
   frame.T_c_w = kf1->T_c_w();
   frame.clear_matches();
@@ -521,7 +521,21 @@ void Tracking::create_keyframe(Frame& frame) {
   frame.reference_keyframe = kf;
   last_kf_ = kf;
   last_kf_frame_ = frame.index;
-  mapping_.insert_keyframe(kf);
+  insert_keyframes({kf}, frame.t_ns);
+}
+
+void Tracking::insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs, int64_t t_ns) {
+  for (const map::KeyFramePtr& kf : kfs) mapping_.insert_keyframe(kf);
+  if (options_.pace_while_mapping) mapping_since_ = Insertion{std::chrono::steady_clock::now(), t_ns};
+}
+
+void Tracking::pace_to_mapping(const Frame& frame) {
+  if (!mapping_since_) return;
+  if (frame.t_ns > mapping_since_->t_ns) {
+    const auto due = mapping_since_->wall + std::chrono::nanoseconds(frame.t_ns - mapping_since_->t_ns);
+    if (!mapping_.wait_accepts_keyframes(due)) return;  // still busy: go on, as a live run would
+  }
+  if (mapping_.accepts_keyframes()) mapping_since_.reset();
 }
 
 bool Tracking::ensure_bow(Frame& frame) const {

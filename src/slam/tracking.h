@@ -4,7 +4,9 @@
 // relocalizes in the same map, and starts a new map when that fails for too long.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <set>
@@ -83,6 +85,10 @@ class Tracking {
   int optimize_and_discard(Frame& frame, bool map_locked);
   bool need_new_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);
+  // Hands keyframes to local mapping and notes when (for pace_while_mapping).
+  void insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs, int64_t t_ns);
+  // pace_while_mapping: waits until mapping is idle or the frame is due (see SlamOptions).
+  void pace_to_mapping(const Frame& frame);
   void start_new_map(const std::string& why);
   // Before tracking a frame: the last frame's pose from its reference keyframe (which loop
   // closing or bundle adjustment may have moved), its fused points by their replacements.
@@ -112,6 +118,11 @@ class Tracking {
   map::KeyFramePtr reference_kf_;
   map::KeyFramePtr last_kf_;
   size_t last_kf_frame_ = 0;
+  struct Insertion {
+    std::chrono::steady_clock::time_point wall;
+    int64_t t_ns;
+  };
+  std::optional<Insertion> mapping_since_;  // the last keyframe handed to a busy mapping
   std::vector<map::KeyFramePtr> local_kfs_;
   std::vector<map::MapPointPtr> local_points_;
   int lost_frames_ = 0;

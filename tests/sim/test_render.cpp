@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/error.h"
 #include "io/dataset.h"
 #include "io/settings.h"
 #include "sim/camera_path.h"
@@ -225,6 +226,7 @@ TEST(RenderCli, RejectsBadParametersWithClearMessages) {
       {fmt::format("--out {} --preset dusk", out), 2, "dusk"},
       {fmt::format("--out {} --preset dark --lux 3", out), 2, "excludes"},
       {fmt::format("--out {} --laps 0", out), 2, "--laps"},
+      {fmt::format("--out {} --gaze up", out), 2, "--gaze"},
       {fmt::format("--out {} --blur-samples 100", out), 2, "--blur-samples"},
       {fmt::format("--out {} --frames 2", (tmp / "file").string()), 1, "cannot create directory"},
   };
@@ -264,6 +266,36 @@ TEST(RectangleTrajectory, LapsRetraceThePathSmoothly) {
     EXPECT_LE(std::abs(p.x()), 1.6 + 1e-9);
     EXPECT_LE(std::abs(p.y()), 1.2 + 1e-9);
     EXPECT_NEAR((path.position(s + 0.01) - p).norm(), 0.01, 1e-4) << s;  // unit speed, continuous
+  }
+}
+
+// The optical axis (camera z in the world) points at the table, along the path or out of it.
+TEST(RectangleTrajectory, GazeSetsWhereTheCameraLooks) {
+  EXPECT_EQ(parse_gaze("forward"), Gaze::Forward);
+  EXPECT_THROW(parse_gaze("up"), Error);
+  std::vector<double> t;
+  for (int i = 0; i < 200; ++i) t.push_back(i / 20.0);
+  for (Gaze gaze : {Gaze::Centre, Gaze::Forward, Gaze::Outward}) {
+    RectanglePath path;
+    path.gaze = gaze;
+    const auto poses = rectangle_trajectory(path, t, 10.0, 1, 3);
+    double min_cos = 1.0;
+    for (size_t i = 0; i < t.size(); ++i) {
+      const double s = path.perimeter_m() * t[i] / 10.0;
+      const Vec3 p = path.position(s), ahead = path.tangent(s);
+      Vec3 expected = gaze == Gaze::Forward ? ahead : gaze == Gaze::Outward ? Vec3(ahead.y(), -ahead.x(), 0.0)
+                                                                             : Vec3(path.target_w - p);
+      expected.z() = 0;
+      Vec3 axis = poses[i].rotation().col(2);
+      axis.z() = 0;
+      min_cos = std::min(min_cos, axis.normalized().dot(expected.normalized()));
+      // Outward is away from the room's centre (counter-clockwise path: on the right).
+      if (gaze == Gaze::Outward) {
+        EXPECT_GT(axis.dot(Vec3(p.x(), p.y(), 0.0)), 0.0) << s;
+      }
+    }
+    // Within the gaze wander and hand-held shake (a few degrees), never off by more than 20.
+    EXPECT_GT(min_cos, std::cos(20.0 * M_PI / 180.0)) << to_string(gaze);
   }
 }
 
