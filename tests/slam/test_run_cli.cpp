@@ -99,6 +99,25 @@ TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
   EXPECT_NE(r.output.find("trajectory.txt holds map " + std::to_string(main_map)), std::string::npos) << r.output;
 }
 
+// A camera looking ahead along the room's rectangle turns 90 degrees at each corner; the points
+// of the keyframes made in the turn must exist before the next frames need them. With local
+// mapping in its thread and frames taken as fast as the tracker goes, mapping fell behind and
+// tracking was lost at the first corner (31-42% of 180 frames tracked on seeds 1-3); taking
+// frames at their timestamps' pace while mapping works tracks 93-95%.
+TEST(RunCli, OfflineThreadedRunKeepsMappingInStepThroughTurns) {
+  test::TempDir dir;
+  const std::string seq = (dir / "forward").string();
+  auto r = test::run_command(exe() + " render --scene room --trajectory rectangle --gaze forward --laps 1 --frames 400 "
+                             "--preset bright --seed 2 --quiet --out " + seq);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_command(exe() + " run --dataset " + seq + " --no-loop-closing --max-frames 180 --seed 2 -q --out " +
+                        (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+  EXPECT_EQ(j["maps"].get<int>(), 1) << r.output;
+  EXPECT_GE(j["frames_tracked"].get<int>(), 135) << "of 180, through two corners (frames 46-70 and 130-154)\n" << r.output;
+}
+
 TEST(RunCli, BadInputIsAClearError) {
   test::TempDir dir;
   auto r = test::run_command(exe() + " run --dataset /no/such/seq --out " + (dir / "o").string());
