@@ -145,7 +145,7 @@ int run(const RunArgs& a) {
                dataset->size(), enhancer->spec());
 
   std::vector<io::FrameStateRecord> states;
-  std::vector<double> t_enhance, t_extract, t_track, t_total;
+  std::vector<double> t_enhance, t_extract, t_track, t_total, t_pace;
   size_t n_frames = 0, n_tracked = 0, n_dropped = 0;
   std::optional<int64_t> first_t_ns, init_t_ns;
   std::string last_note;
@@ -212,7 +212,9 @@ int run(const RunArgs& a) {
     t_enhance.push_back(enhance_ms);
     t_extract.push_back(r.extract_ms);
     t_track.push_back(r.track_ms);
-    t_total.push_back(total.elapsed_ms() - (n_frames == 0 ? load_ms : 0.0));  // the map load is not frame time
+    t_pace.push_back(r.pace_ms);
+    // Neither the map load nor the offline pacing wait is frame time.
+    t_total.push_back(total.elapsed_ms() - r.pace_ms - (n_frames == 0 ? load_ms : 0.0));
     ++n_frames;
     states.push_back({frame->t_ns, r.outcome.state, r.outcome.map_id});
     if (r.T_w_c) {
@@ -284,6 +286,7 @@ int run(const RunArgs& a) {
                     {"extract", timing_json(t_extract)},
                     {"track", timing_json(t_track)},
                     {"total", timing_json(t_total)},
+                    {"pace_wait", timing_json(t_pace)},
                     {"local_ba", timing_json(ms.local_ba_ms)},
                     {"loop_detection", timing_json(ls.detect_ms)},
                     {"loop_correction", timing_json(ls.correct_ms)},

@@ -64,6 +64,9 @@ FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index) {
   }
   FrameResult r;
   Stopwatch clock;
+  tracking_->pace_to_mapping(t_ns);
+  r.pace_ms = clock.elapsed_ms();
+  clock.restart();
   feature::OrbExtractor& ex = tracking_->initializing() ? init_extractor_ : extractor_;
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;

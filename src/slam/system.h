@@ -26,6 +26,7 @@ struct FrameResult {
   size_t n_keypoints = 0;
   double extract_ms = 0;
   double track_ms = 0;
+  double pace_ms = 0;  // waited for local mapping before the frame (offline pacing), not frame time
 };
 
 struct MapSummary {

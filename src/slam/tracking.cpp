@@ -66,7 +66,6 @@ void Tracking::adopt_map(std::shared_ptr<map::Map> m) {
 TrackOutcome Tracking::track(Frame frame) {
   TrackOutcome out;
   frames_seen_ = true;
-  pace_to_mapping(frame);
   if (state_ == io::TrackingState::Lost) {
     RelocalizationResult reloc;
     ensure_bow(frame);
@@ -529,10 +528,10 @@ void Tracking::insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs, int
   if (options_.pace_while_mapping) mapping_since_ = Insertion{std::chrono::steady_clock::now(), t_ns};
 }
 
-void Tracking::pace_to_mapping(const Frame& frame) {
+void Tracking::pace_to_mapping(int64_t t_ns) {
   if (!mapping_since_) return;
-  if (frame.t_ns > mapping_since_->t_ns) {
-    const auto due = mapping_since_->wall + std::chrono::nanoseconds(frame.t_ns - mapping_since_->t_ns);
+  if (t_ns > mapping_since_->t_ns) {
+    const auto due = mapping_since_->wall + std::chrono::nanoseconds(t_ns - mapping_since_->t_ns);
     if (!mapping_.wait_accepts_keyframes(due)) return;  // still busy: go on, as a live run would
   }
   if (mapping_.accepts_keyframes()) mapping_since_.reset();

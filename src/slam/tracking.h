@@ -56,6 +56,9 @@ class Tracking {
 
   // True while the next frame should be extracted with the initialization extractor.
   bool initializing() const { return state_ == io::TrackingState::NotInitialized; }
+  // pace_while_mapping: before the frame stamped t_ns, waits until local mapping is idle or
+  // the frame is due (see SlamOptions); at once otherwise.
+  void pace_to_mapping(int64_t t_ns);
   TrackOutcome track(Frame frame);
 
   // Starts in a loaded map instead of an empty one (before the first frame): tracking begins
@@ -87,8 +90,7 @@ class Tracking {
   void create_keyframe(Frame& frame);
   // Hands keyframes to local mapping and notes when (for pace_while_mapping).
   void insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs, int64_t t_ns);
-  // pace_while_mapping: waits until mapping is idle or the frame is due (see SlamOptions).
-  void pace_to_mapping(const Frame& frame);
+
   void start_new_map(const std::string& why);
   // Before tracking a frame: the last frame's pose from its reference keyframe (which loop
   // closing or bundle adjustment may have moved), its fused points by their replacements.

@@ -116,6 +116,9 @@ TEST(RunCli, OfflineThreadedRunKeepsMappingInStepThroughTurns) {
   const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
   EXPECT_EQ(j["maps"].get<int>(), 1) << r.output;
   EXPECT_GE(j["frames_tracked"].get<int>(), 135) << "of 180, through two corners (frames 46-70 and 130-154)\n" << r.output;
+  // The waits are reported on their own, not as frame time.
+  EXPECT_EQ(j["timing_ms"]["pace_wait"]["count"].get<int>(), 180);
+  EXPECT_GT(j["timing_ms"]["pace_wait"]["mean"].get<double>(), 0.0);
 }
 
 TEST(RunCli, BadInputIsAClearError) {
