@@ -56,10 +56,10 @@ class LocalMapping {
   void insert_keyframe(const map::KeyFramePtr& kf);
   // False while busy or while a pause is requested (tracking then makes no keyframe).
   bool accepts_keyframes() const { return !busy_.load() && pause_requests_.load() == 0; }
-  // Blocks until the thread has finished its queue and stopped between keyframes (at once
-  // when there is no thread); it stays paused until every pause() is matched by a resume().
   // Blocks until accepts_keyframes() (true) or `deadline` (false); at once without a thread.
   bool wait_accepts_keyframes(std::chrono::steady_clock::time_point deadline);
+  // Blocks until the thread has finished its queue and stopped between keyframes (at once
+  // when there is no thread); it stays paused until every pause() is matched by a resume().
   void pause();
   void resume();
   size_t queue_size() const;
