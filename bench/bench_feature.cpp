@@ -94,6 +94,27 @@ void BM_Orb_OpenCVSerial(benchmark::State& state) {
   BM_Orb_OpenCV(state);
   cv::setNumThreads(threads);
 }
+// `darkslam run`'s default spread (ORBextractor.quadtreeOversample 3).
+void BM_Orb_OursOversample3(benchmark::State& state) {
+  feature::OrbExtractorOptions o;
+  o.quadtree_oversample = 3.0;
+  run_ours(state, o);
+}
+// The configuration whose inliers reach cv::ORB's (docs/benchmarks.md, quality): strongest
+// corners first, level shares by 1/scale.
+void BM_Orb_OursStrongest(benchmark::State& state) {
+  feature::OrbExtractorOptions o;
+  o.quadtree_oversample = 20.0;
+  o.per_level_by_area = false;
+  run_ours(state, o);
+}
+void BM_Orb_OursStrongestSerial(benchmark::State& state) {
+  feature::OrbExtractorOptions o;
+  o.quadtree_oversample = 20.0;
+  o.per_level_by_area = false;
+  o.parallel = false;
+  run_ours(state, o);
+}
 void BM_Orb_OursAdaptive(benchmark::State& state) {
   feature::OrbExtractorOptions o;
   o.adaptive_threshold = true;
@@ -206,5 +227,8 @@ BENCHMARK(BM_Orb_OursBuiltinDescriptor)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursSerialBuiltinDescriptor)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OpenCVSerial)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursAdaptive)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OursOversample3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OursStrongest)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OursStrongestSerial)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

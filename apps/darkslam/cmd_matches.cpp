@@ -9,8 +9,10 @@
 #include "common/error.h"
 #include "enhance/enhancer.h"
 #include "eval/matching.h"
+#include "feature/orb_extractor.h"
 #include "io/atomic_file.h"
 #include "io/dataset.h"
+#include "io/settings.h"
 
 namespace {
 
@@ -18,6 +20,7 @@ struct MatchesArgs {
   std::vector<std::string> datasets;
   std::vector<std::string> enhancers{"none"};
   std::string extractor = "darkslam";
+  std::string config;  // ORB-SLAM2 settings: ORBextractor.* keys for the darkslam extractor
   int features = 1000;
   size_t step = 1;
   size_t max_frames = 0;
@@ -34,7 +37,19 @@ int run_matches(const MatchesArgs& a) {
   // Every spec is checked before the first (long) run.
   std::vector<std::unique_ptr<enhance::Enhancer>> enhancers;
   for (const auto& spec : a.enhancers) enhancers.push_back(enhance::make_enhancer(spec, enhancer_options));
-  auto extractor = eval::make_extractor(a.extractor, a.features);
+  std::unique_ptr<eval::FeatureExtractor> extractor;
+  if (a.config.empty()) {
+    extractor = eval::make_extractor(a.extractor, a.features);
+  } else {
+    if (a.extractor != "darkslam") {
+      fail("--config {}: its ORBextractor.* keys configure the darkslam extractor, not --extractor {}", a.config,
+           a.extractor);
+    }
+    feature::OrbExtractorOptions o = feature::OrbExtractorOptions::from(io::Settings::load(a.config));
+    o.n_features = a.features;
+    o.validate();
+    extractor = eval::make_darkslam_orb(o);
+  }
 
   eval::MatchingOptions options;
   options.step = a.step;
@@ -66,6 +81,9 @@ darkslam::app::RunFn setup(CLI::App& sub) {
   sub.add_option("--extractor", a->extractor, "Feature extractor: darkslam (the project's ORB) or opencv (cv::ORB)")
       ->check(CLI::IsMember({"darkslam", "opencv"}))
       ->capture_default_str();
+  sub.add_option("--config", a->config,
+                 "Settings YAML (ORB-SLAM2 format) whose ORBextractor.* keys configure the darkslam extractor "
+                 "(--features sets the count)");
   sub.add_option("--features", a->features, "Features per frame")->check(CLI::PositiveNumber)->capture_default_str();
   sub.add_option("--step", a->step, "Pair frames K apart: (0, K), (K, 2K), ...")
       ->check(CLI::PositiveNumber)

@@ -219,6 +219,33 @@ TEST(MatchesCli, TablePerSequenceAndEnhancerAndJson) {
   EXPECT_NE(j[1].at("enhancer").get<std::string>().find("gamma"), std::string::npos);
 }
 
+TEST(MatchesCli, ConfigSetsTheExtractor) {
+  test::TempDir dir;
+  write_sequence(dir / "seq", 3);
+  const std::string exe = q(test::darkslam_exe());
+  // The shipped strongest-corners settings: read, and named in the table's header.
+  const fs::path shipped = test::source_dir() / "data" / "settings" / "orb_strongest.yaml";
+  auto r = test::run_command(fmt::format("{} matches --dataset {} --fps 30 --config {} --features 500 --quiet", exe,
+                                         q(dir / "seq"), q(shipped)));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("500 features"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("quadtree oversample 20, levels by scale"), std::string::npos) << r.output;
+
+  test::write_file(dir / "bad.yaml", "%YAML:1.0\nORBextractor.quadtreeOversample: 0.5\n");
+  r = test::run_command(fmt::format("{} matches --dataset {} --fps 30 --config {} --quiet", exe, q(dir / "seq"),
+                                    q(dir / "bad.yaml")));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("quadtree_oversample 0.5"), std::string::npos) << r.output;
+  r = test::run_command(fmt::format("{} matches --dataset {} --fps 30 --config {} --quiet", exe, q(dir / "seq"),
+                                    q(dir / "missing.yaml")));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("missing.yaml"), std::string::npos) << r.output;
+  r = test::run_command(fmt::format("{} matches --dataset {} --fps 30 --extractor opencv --config {} --quiet", exe,
+                                    q(dir / "seq"), q(shipped)));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--extractor opencv"), std::string::npos) << r.output;
+}
+
 TEST(MatchesCli, Errors) {
   test::TempDir dir;
   write_sequence(dir / "seq", 2);
