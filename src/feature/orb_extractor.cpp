@@ -64,7 +64,11 @@ OrbExtractorOptions OrbExtractorOptions::from(const io::Settings& settings) {
   } else {
     fail("{}: ORBextractor.descriptor '{}' (expected builtin or opencv)", settings.source().string(), descriptor);
   }
-  o.validate();
+  try {
+    o.validate();
+  } catch (const Error& e) {
+    fail("{}: {}", settings.source().string(), e.what());  // which file set the bad value
+  }
   return o;
 }
 
