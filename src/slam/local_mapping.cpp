@@ -250,6 +250,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
   const double ratio_factor = 1.5 * lv.scale_factor;
   const Vec3 O1 = T1.inverse().translation();
   const Mat34 P1 = projection_matrix(K, T1);
+  const double max_cos_rays = std::cos(options_.triangulation_min_parallax_deg * M_PI / 180.0);
   std::vector<NewPoint> created;
   for (size_t n = 0; n < neighbours.size(); ++n) {
     if (n > 0 && has_new_keyframes()) break;
@@ -269,7 +270,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
       const Vec3 ray1 = T1.rotation().transpose() * (Kinv * x1.homogeneous());
       const Vec3 ray2 = T2.rotation().transpose() * (Kinv * x2.homogeneous());
       const double cos_rays = ray1.dot(ray2) / (ray1.norm() * ray2.norm());
-      if (cos_rays >= 0.9998) continue;  // parallax too small to triangulate
+      if (cos_rays >= max_cos_rays) continue;  // parallax too small to triangulate
       Vec3 X;
       if (!geometry::triangulate_dlt(P1, P2, x1, x2, X)) continue;
       const Vec3 c1 = T1 * X, c2 = T2 * X;

@@ -9,6 +9,11 @@ namespace darkslam::slam {
 SlamOptions SlamOptions::from(const io::Settings& s) {
   SlamOptions o;
   o.extractor = feature::OrbExtractorOptions::from(s);
+  // A value out of range names the settings file that set it.
+  const auto bad = [&s](const char* what) {
+    if (s.source().empty()) fail("{}", what);
+    fail("{}: {}", s.source().string(), what);
+  };
   // SLAM default: 3 candidates per quadtree node, strongest kept. On tum_fr1_rpy this gave all
   // seeds CR-T 1.0 and ATE 2.0-2.8 cm against 0.80-1.0 and 3.0-4.5 cm with ORB-SLAM2's one per
   // node (docs/benchmarks.md, "SLAM core"); spread-out weak corners do not survive fast rotation.
@@ -27,34 +32,37 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.keyframe_ref_ratio = s.number_or("DarkSLAM.keyframe.refRatio", o.keyframe_ref_ratio);
   o.lost_seconds_before_new_map = s.number_or("DarkSLAM.tracking.lostSecondsBeforeNewMap", o.lost_seconds_before_new_map);
   o.local_ba_iterations = s.integer_or("DarkSLAM.mapping.baIterations", o.local_ba_iterations);
+  o.triangulation_min_parallax_deg = s.number_or("DarkSLAM.mapping.minParallaxDeg", o.triangulation_min_parallax_deg);
+  if (!(o.triangulation_min_parallax_deg >= 0 && o.triangulation_min_parallax_deg < 90))
+    bad("DarkSLAM.mapping.minParallaxDeg must be within [0, 90) degrees");
   o.vocabulary = s.string("DarkSLAM.vocabulary").value_or(o.vocabulary);
   const int loop_closing = s.integer_or("DarkSLAM.loopClosing", o.loop_closing ? 1 : 0);
-  if (loop_closing != 0 && loop_closing != 1) throw Error("DarkSLAM.loopClosing must be 0 or 1");
+  if (loop_closing != 0 && loop_closing != 1) bad("DarkSLAM.loopClosing must be 0 or 1");
   o.loop_closing = loop_closing == 1;
   o.global_ba_iterations = s.integer_or("DarkSLAM.loopClosing.globalBAIterations", o.global_ba_iterations);
-  if (o.global_ba_iterations < 0) throw Error("DarkSLAM.loopClosing.globalBAIterations must be at least 0");
+  if (o.global_ba_iterations < 0) bad("DarkSLAM.loopClosing.globalBAIterations must be at least 0");
   const int refine = s.integer_or("DarkSLAM.refineFramePoses", o.refine_frame_poses ? 1 : 0);
-  if (refine != 0 && refine != 1) throw Error("DarkSLAM.refineFramePoses must be 0 or 1");
+  if (refine != 0 && refine != 1) bad("DarkSLAM.refineFramePoses must be 0 or 1");
   o.refine_frame_poses = refine == 1;
   o.refine_max_observations = s.integer_or("DarkSLAM.refineFramePoses.maxObservations", o.refine_max_observations);
-  if (o.refine_max_observations < 10) throw Error("DarkSLAM.refineFramePoses.maxObservations must be at least 10");
-  if (o.init_features_factor < 1) throw Error("DarkSLAM.init.featuresFactor must be at least 1");
-  if (o.init_max_frames < 1) throw Error("DarkSLAM.init.maxFrames must be at least 1");
-  if (o.keyframe_ref_ratio <= 0 || o.keyframe_ref_ratio > 1) throw Error("DarkSLAM.keyframe.refRatio must be in (0, 1]");
-  if (o.two_view.ransac_iterations < 1) throw Error("DarkSLAM.init.ransacIterations must be at least 1");
+  if (o.refine_max_observations < 10) bad("DarkSLAM.refineFramePoses.maxObservations must be at least 10");
+  if (o.init_features_factor < 1) bad("DarkSLAM.init.featuresFactor must be at least 1");
+  if (o.init_max_frames < 1) bad("DarkSLAM.init.maxFrames must be at least 1");
+  if (o.keyframe_ref_ratio <= 0 || o.keyframe_ref_ratio > 1) bad("DarkSLAM.keyframe.refRatio must be in (0, 1]");
+  if (o.two_view.ransac_iterations < 1) bad("DarkSLAM.init.ransacIterations must be at least 1");
   return o;
 }
 
 std::string SlamOptions::describe() const {
   return fmt::format(
       "{}\ninit: {}x features, min parallax {} deg, min triangulated {}, window {} px, ref frame kept {} frames\n"
-      "tracking: min inliers {}, keyframe ref ratio {}, {} Hz, {}; mapping: BA {} iterations, {} covisibles; seed {}\n"
+      "tracking: min inliers {}, keyframe ref ratio {}, {} Hz, {}; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
       "loop closing: {}, global BA {} iterations; final frame poses: {}",
       extractor.describe(), init_features_factor, two_view.min_parallax_deg, two_view.min_triangulated,
       init_search_window, init_max_frames, min_inliers_tracking, keyframe_ref_ratio, frame_rate_hz,
       pace_while_mapping && local_mapping_thread ? "frames at their timestamps' pace while mapping is busy"
                                                  : "frames as they come",
-      local_ba_iterations, covisible_for_triangulation, seed, loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
+      local_ba_iterations, covisible_for_triangulation, triangulation_min_parallax_deg, seed, loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
       refine_frame_poses ? fmt::format("refined against the final map (up to {} matches per frame)", refine_max_observations)
                          : "recomposed from reference keyframes");
 }

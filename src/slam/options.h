@@ -33,6 +33,10 @@ struct SlamOptions {
 
   int local_ba_iterations = 5;       // first pass (then 10 without outliers)
   int covisible_for_triangulation = 20;
+  // New points need rays at least this far apart (DarkSLAM.mapping.minParallaxDeg). ORB-SLAM2
+  // uses 1.15 deg (cos 0.9998); a camera turning fast near a wall makes a keyframe every frame
+  // with a few cm of baseline, and at that angle nothing in the new view gets triangulated.
+  double triangulation_min_parallax_deg = 0.57;
   bool local_mapping_thread = true;  // false: mapping runs inline (deterministic, for tests)
   // Offline runs take frames as fast as the tracker goes. While local mapping works on a
   // keyframe, tracking instead takes them at their timestamps' pace (frame k no earlier than

@@ -121,6 +121,27 @@ TEST(RunCli, OfflineThreadedRunKeepsMappingInStepThroughTurns) {
   EXPECT_GT(j["timing_ms"]["pace_wait"]["mean"].get<double>(), 0.0);
 }
 
+// A camera looking ahead turns its last corner of the lap (frames ~680-720) at 2.6 deg per frame
+// half a metre from a wall. Every frame becomes a keyframe, a few cm apart: with ORB-SLAM2's
+// 1.15 deg minimum parallax for new points (DarkSLAM.mapping.minParallaxDeg: 1.146) nothing of
+// the view coming in gets triangulated and tracking is lost at frame 701 (0 inliers; seed 3,
+// measured); at the default 0.57 deg the turn is tracked through.
+TEST(RunCli, FastTurnNearAWallKeepsTracking) {
+  test::TempDir dir;
+  const std::string seq = (dir / "forward").string();
+  auto r = test::run_command(exe() + " render --scene room --trajectory rectangle --gaze forward --laps 1 --frames 800 "
+                             "--preset bright --seed 3 --quiet --out " + seq);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_command(exe() + " run --dataset " + seq + " --no-mapping-thread --no-loop-closing --max-frames 720 "
+                        "--seed 3 -q --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+  EXPECT_EQ(j["maps"].get<int>(), 1) << r.output;
+  const auto states = io::read_file(dir / "out" / "states.txt");
+  EXPECT_EQ(states.find("LOST"), std::string::npos) << "tracking was lost in the turns";
+  EXPECT_GE(j["frames_tracked"].get<int>(), 660) << "of 720, initialized by frame 60";
+}
+
 TEST(RunCli, BadInputIsAClearError) {
   test::TempDir dir;
   auto r = test::run_command(exe() + " run --dataset /no/such/seq --out " + (dir / "o").string());
@@ -152,6 +173,16 @@ TEST(RunCli, BadInputIsAClearError) {
                         (dir / "o").string() + " -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("typo.yaml:1: Camera.fx: expected a number, got '5OO'"), std::string::npos) << r.output;
+
+  // A SLAM value out of range names the file that set it.
+  test::write_file(dir / "parallax.yaml",
+                   io::read_file(fs::path(tum()) / "camera.yaml") + "\nDarkSLAM.mapping.minParallaxDeg: -1\n");
+  r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "parallax.yaml").string() +
+                        " --out " + (dir / "o").string() + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("parallax.yaml: DarkSLAM.mapping.minParallaxDeg must be within [0, 90) degrees"),
+            std::string::npos)
+      << r.output;
 }
 
 // The lights go out for 2 s: tracking is lost, then relocalizes in the same map within 10
