@@ -44,6 +44,7 @@ void LocalMapping::set_map(std::shared_ptr<map::Map> m) {
 void LocalMapping::insert_keyframe(const map::KeyFramePtr& kf) {
   if (!thread_.joinable()) {
     busy_ = true;
+    abort_ba_ = false;  // as run() does per keyframe: a pause (loop closing) must not skip the rest
     process(kf);
     busy_ = false;
     return;

@@ -88,6 +88,7 @@ struct LapRun {
   io::Trajectory trajectory;
   io::Trajectory recomposed;  // the same frames without the final refinement
   slam::LoopStats loops;
+  slam::MappingStats mapping;
   size_t frames = 0;
   size_t tracked = 0;
 };
@@ -110,6 +111,7 @@ LapRun run_slam(const std::filesystem::path& root, bool loop_closing) {
   r.trajectory = system.frame_trajectory();
   r.recomposed = system.frame_trajectory(std::nullopt, false);
   r.loops = system.loop_stats();
+  r.mapping = system.mapping_stats();
   return r;
 }
 
@@ -140,6 +142,9 @@ TEST(LoopClosing, TwoLapRoomClosesTheLoopAndReducesTheError) {
   EXPECT_EQ(with.loops.correct_ms.size(), with.loops.loops.size());
   EXPECT_GE(with.loops.global_ba_completed, 1);
   EXPECT_TRUE(without.loops.loops.empty());
+  // Inline, nothing can interrupt local mapping: every keyframe but the first two (the map has
+  // fewer than three) gets its local bundle adjustment, also after the correction paused it.
+  EXPECT_GE(with.mapping.local_ba_ms.size() + 2, static_cast<size_t>(with.mapping.keyframes_processed));
   // One pose per tracked frame, recomposed after the corrections.
   EXPECT_EQ(with.trajectory.size(), with.tracked);
   EXPECT_GT(with.tracked, with.frames * 9 / 10);
