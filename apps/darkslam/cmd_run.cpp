@@ -307,6 +307,9 @@ int run(const RunArgs& a) {
                        {"loops", loops},
                        {"global_ba_completed", ls.global_ba_completed},
                        {"global_ba_aborted", ls.global_ba_aborted}};
+  const auto& fba = system->final_ba_stats();
+  j["final_bundle_adjustment"] = {
+      {"maps", fba.maps}, {"keyframes", fba.keyframes}, {"points", fba.points}, {"ms", fba.ms}};
   if (!blackouts.empty()) {
     j["frames_blacked_out"] = n_blacked_out;
     j["blackouts"] = nlohmann::json::array();

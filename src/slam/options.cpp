@@ -41,6 +41,8 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.loop_closing = loop_closing == 1;
   o.global_ba_iterations = s.integer_or("DarkSLAM.loopClosing.globalBAIterations", o.global_ba_iterations);
   if (o.global_ba_iterations < 0) bad("DarkSLAM.loopClosing.globalBAIterations must be at least 0");
+  o.final_ba_iterations = s.integer_or("DarkSLAM.finalBundleAdjustment", o.final_ba_iterations);
+  if (o.final_ba_iterations < 0) bad("DarkSLAM.finalBundleAdjustment must be at least 0 (iterations; 0: none)");
   const int refine = s.integer_or("DarkSLAM.refineFramePoses", o.refine_frame_poses ? 1 : 0);
   if (refine != 0 && refine != 1) bad("DarkSLAM.refineFramePoses must be 0 or 1");
   o.refine_frame_poses = refine == 1;
@@ -57,12 +59,13 @@ std::string SlamOptions::describe() const {
   return fmt::format(
       "{}\ninit: {}x features, min parallax {} deg, min triangulated {}, window {} px, ref frame kept {} frames\n"
       "tracking: min inliers {}, keyframe ref ratio {}, {} Hz, {}; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
-      "loop closing: {}, global BA {} iterations; final frame poses: {}",
+      "loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
       extractor.describe(), init_features_factor, two_view.min_parallax_deg, two_view.min_triangulated,
       init_search_window, init_max_frames, min_inliers_tracking, keyframe_ref_ratio, frame_rate_hz,
       pace_while_mapping && local_mapping_thread ? "frames at their timestamps' pace while mapping is busy"
                                                  : "frames as they come",
       local_ba_iterations, covisible_for_triangulation, triangulation_min_parallax_deg, seed, loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
+      final_ba_iterations > 0 ? fmt::format("{} iterations", final_ba_iterations) : std::string("off"),
       refine_frame_poses ? fmt::format("refined against the final map (up to {} matches per frame)", refine_max_observations)
                          : "recomposed from reference keyframes");
 }

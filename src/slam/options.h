@@ -53,6 +53,11 @@ struct SlamOptions {
   bool loop_closing = true;
   // Iterations of the global bundle adjustment after a loop (DarkSLAM.loopClosing.globalBAIterations; 0: none).
   int global_ba_iterations = 10;
+  // Iterations of a global bundle adjustment of every map with tracked frames when the run ends,
+  // before the final trajectories are written (DarkSLAM.finalBundleAdjustment; 0: none). Loop
+  // closing's global BA runs when the loop closes; the keyframes and points added after it only
+  // ever see local BAs. Not in localize-only runs (the loaded map stays as it is).
+  int final_ba_iterations = 20;
   // Final per-frame trajectory (DarkSLAM.refineFramePoses: 0|1): each tracked frame's pose,
   // recomposed from its reference keyframe, is refined once more at the end against the final
   // positions of the map points it matched (motion-only BA). Keeps up to

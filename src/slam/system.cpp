@@ -8,6 +8,7 @@
 #include "common/timer.h"
 #include <spdlog/spdlog.h>
 #include "optimize/pose_optimizer.h"
+#include "slam/global_ba.h"
 #include "slam/place_recognition.h"
 #include "slam/reference_pose.h"
 
@@ -96,6 +97,28 @@ void System::finish() {
   }
   mapping_->stop();
   if (loop_closing_) loop_closing_->stop();
+  if (options_.final_ba_iterations > 0 && !tracking_->localize_only()) final_bundle_adjustment();
+}
+
+void System::final_bundle_adjustment() {
+  const std::vector<int> ids = maps_with_frames();
+  const optimize::PinholeIntrinsics intrinsics{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
+  for (const auto& m : tracking_->maps()) {
+    if (std::find(ids.begin(), ids.end(), m->id()) == ids.end()) continue;
+    Stopwatch clock;
+    std::lock_guard lock(m->mutex());  // the threads are stopped: nothing else holds it
+    GlobalBaProblem problem = global_ba_snapshot(*m);
+    if (problem.keyframes.size() < 3) continue;
+    spdlog::info("final global bundle adjustment of map {}: {} keyframes, {} points, up to {} iterations", m->id(),
+                 problem.keyframes.size(), problem.points.size(), options_.final_ba_iterations);
+    global_ba_solve(problem, intrinsics, options_.final_ba_iterations, nullptr);
+    global_ba_merge(*m, problem);
+    ++final_ba_.maps;
+    final_ba_.keyframes += problem.keyframes.size();
+    final_ba_.points += problem.points.size();
+    final_ba_.ms += clock.elapsed_ms();
+    spdlog::info("final global bundle adjustment of map {} done in {:.0f} ms", m->id(), clock.elapsed_ms());
+  }
 }
 
 int System::trajectory_map() const {

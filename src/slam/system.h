@@ -35,6 +35,14 @@ struct MapSummary {
   size_t points = 0;
 };
 
+// The global bundle adjustment at the end of a run, summed over the maps it adjusted.
+struct FinalBaStats {
+  int maps = 0;
+  size_t keyframes = 0;
+  size_t points = 0;
+  double ms = 0;
+};
+
 class System {
  public:
   System(const geometry::PinholeCamera& camera, const SlamOptions& options);
@@ -45,8 +53,11 @@ class System {
   // One 8-bit gray frame (already enhanced). Frames must come in increasing time.
   FrameResult process(const cv::Mat& gray, int64_t t_ns, size_t index);
   // Lets local mapping and loop closing finish their queues (and a running global bundle
-  // adjustment) and stops them.
+  // adjustment) and stops them; then the final global bundle adjustment
+  // (SlamOptions::final_ba_iterations) of every map with tracked frames.
   void finish();
+  // What that final adjustment did (zeros when it is off or did not run).
+  const FinalBaStats& final_ba_stats() const { return final_ba_; }
 
   // Starts in the map saved in `file` (call before the first frame; see map/map_io.h): tracking
   // begins LOST in it and relocalizes with its keyframe database, rebuilt from the keyframes'
@@ -104,7 +115,9 @@ class System {
   // T_c_w recomposed from the reference keyframe, then (refine_frame_poses) optimized against the
   // matched points' final positions when enough of them remain.
   SE3 final_pose(const TrackedFrame& f, bool refine) const;
+  void final_bundle_adjustment();
   std::vector<TrackedFrame> tracked_;
+  FinalBaStats final_ba_;
   bool finished_ = false;
 };
 

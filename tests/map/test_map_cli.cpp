@@ -60,6 +60,7 @@ TEST(MapCli, SavedMapLocalizesTheSecondLap) {
   EXPECT_GE(localized, 80u) << "most of lap two is localized in the loaded map";
   EXPECT_EQ(j2["keyframes"], saved_kfs) << "no keyframe added";
   EXPECT_EQ(j2["mapping"]["keyframes_processed"], 0);
+  EXPECT_EQ(j2["final_bundle_adjustment"]["maps"], 0) << "the loaded map is not adjusted";
   EXPECT_EQ(j2["maps"], 1);
 
   // Every frame is of lap two and in map 0 (no new map).

@@ -1,13 +1,18 @@
 // Loop closing: the pieces it relies on (poses kept relative to keyframes, pausing local
-// mapping) and the whole thing on a rendered two-lap sequence of the room, with everything
-// inline so that the run is deterministic.
+// mapping) and the whole thing on rendered two-lap sequences of the room, with everything
+// inline so that the runs are deterministic.
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <future>
+
+#include <nlohmann/json.hpp>
 
 #include "eval/evaluate.h"
 #include "io/dataset.h"
 #include "io/settings.h"
+#include "io/text.h"
+#include "io/trajectory.h"
 #include "map/map.h"
 #include "sim/render_dataset.h"
 #include "slam/reference_pose.h"
@@ -162,4 +167,53 @@ TEST(LoopClosing, TwoLapRoomClosesTheLoopAndReducesTheError) {
   const double ate_recomposed = eval::evaluate(with.recomposed, *gt, eo).ate_m.rmse;
   std::printf("frames recomposed from keyframes without refinement: ATE RMSE %.4f m\n", ate_recomposed);
   EXPECT_LT(ate_with, ate_recomposed);
+}
+
+// Issue 7's acceptance on the rendered two-lap rectangle with the camera looking where it goes
+// (a robot's camera): 2 laps in 1600 frames, bright, the runs inline (deterministic), with and
+// without loop closing. Without, monocular scale drift leaves 77 mm of ATE (seed 1, measured);
+// with, the loop is closed where the camera sees again the wall the run initialized on (frame
+// ~720 of lap one's 800) and the error is about a twelfth of that (6.4 mm). The two runs go side
+// by side: about 2 minutes on the 2-core machine.
+TEST(LoopClosing, ForwardRectangleLoopRemovesMostOfTheDrift) {
+  test::TempDir dir;
+  const std::string seq = (dir / "forward").string();
+  const std::string exe = test::darkslam_exe().string();
+  auto r = test::run_command(exe + " render --scene room --trajectory rectangle --gaze forward --laps 2 --frames 1600 "
+                             "--preset bright --seed 1 --quiet --out " + seq);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto run = [&](const std::string& out, const std::string& flags) {
+    const std::string command = exe + " run --dataset " + seq + " --no-mapping-thread --seed 1 -q " + flags +
+                                " --out " + (dir / out).string();
+    return std::async(std::launch::async, [command] { return test::run_command(command); });
+  };
+  auto with_future = run("lc", "");
+  auto without_future = run("open", "--no-loop-closing");
+  const auto with_run = with_future.get();
+  const auto without_run = without_future.get();
+  ASSERT_EQ(with_run.exit_code, 0) << with_run.output;
+  ASSERT_EQ(without_run.exit_code, 0) << without_run.output;
+
+  const auto j = nlohmann::json::parse(io::read_file(dir / "lc" / "summary.json"));
+  EXPECT_EQ(j["maps"].get<int>(), 1);
+  EXPECT_GE(j["tracked_fraction"].get<double>(), 0.95);
+  ASSERT_GE(j["loop_closures"].get<int>(), 1) << with_run.output;
+  const auto& loop = j["loop_closing"]["loops"][0];
+  EXPECT_GE(loop["frame"].get<int>(), 600) << "the loop closes where the view of the start comes back";
+  EXPECT_LT(loop["loop_frame"].get<int>(), 100);
+
+  auto gt = io::open_dataset(seq)->ground_truth();
+  ASSERT_TRUE(gt.has_value());
+  eval::EvalOptions eo;
+  eo.frames = eval::dataset_frame_span(seq);
+  auto ate = [&](const std::string& out) {
+    return eval::evaluate(io::read_trajectory(dir / out / "trajectory.txt", io::TrajectoryFormat::Tum), *gt, eo)
+        .ate_m.rmse;
+  };
+  const double ate_with = ate("lc"), ate_without = ate("open");
+  std::printf("forward rectangle, loop at frame %d with frame %d: ATE RMSE %.4f m with loop closing, %.4f m without "
+              "(ratio %.3f)\n",
+              loop["frame"].get<int>(), loop["loop_frame"].get<int>(), ate_with, ate_without, ate_with / ate_without);
+  EXPECT_LE(ate_with, 0.2 * ate_without) << "ATE RMSE with loop closing " << ate_with << " m, without " << ate_without
+                                         << " m";
 }

@@ -55,6 +55,10 @@ TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
     for (const char* stat : {"median", "mean", "p95"}) EXPECT_TRUE(j["timing_ms"][stage][stat].is_number());
   }
   EXPECT_TRUE(j["time_to_initialize_s"].is_number());
+  // The final global bundle adjustment ran over the trajectory's map before it was written.
+  EXPECT_EQ(j["final_bundle_adjustment"]["maps"], 1) << j.dump();
+  EXPECT_EQ(j["final_bundle_adjustment"]["keyframes"], j["keyframes"]) << j.dump();
+  EXPECT_GT(j["final_bundle_adjustment"]["points"], 0) << j.dump();
   for (const auto& e : fs::directory_iterator(dir / "out")) {
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
   }
@@ -182,6 +186,13 @@ TEST(RunCli, BadInputIsAClearError) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("parallax.yaml: DarkSLAM.mapping.minParallaxDeg must be within [0, 90) degrees"),
             std::string::npos)
+      << r.output;
+  test::write_file(dir / "fba.yaml",
+                   io::read_file(fs::path(tum()) / "camera.yaml") + "\nDarkSLAM.finalBundleAdjustment: -5\n");
+  r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "fba.yaml").string() + " --out " +
+                        (dir / "o").string() + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("fba.yaml: DarkSLAM.finalBundleAdjustment must be at least 0"), std::string::npos)
       << r.output;
 }
 
