@@ -45,13 +45,29 @@ const cv::Mat& dark_frame() {
   return frame;
 }
 
+// The same frame at the benchmark's extreme level: a fifth of dark_frame()'s brightness (mean
+// about 6 DN) with Gaussian noise of 0.5 DN, the reference sensor's noise there: `auto` takes its
+// slowest path on it (full gain, curve and denoising).
+const cv::Mat& extreme_frame() {
+  static const cv::Mat frame = [] {
+    cv::Mat f, noise(dark_frame().size(), CV_32F);
+    dark_frame().convertTo(f, CV_32F, 0.2);
+    cv::RNG rng(1);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 0.5);
+    cv::Mat out;
+    cv::Mat(f + noise).convertTo(out, CV_8U);
+    return out;
+  }();
+  return frame;
+}
+
 EnhancerOptions options() {
   EnhancerOptions o;
   if (const char* env = std::getenv("DARKSLAM_MODELS"); !(env && *env)) o.models_dir = shared_dir() / "models";
   return o;
 }
 
-void BM_Enhance(benchmark::State& state, const std::string& spec) {
+void BM_EnhanceFrame(benchmark::State& state, const std::string& spec, const cv::Mat& frame) {
   std::unique_ptr<Enhancer> e;
   try {
     e = make_enhancer(spec, options());
@@ -60,13 +76,16 @@ void BM_Enhance(benchmark::State& state, const std::string& spec) {
     return;
   }
   EnhanceOutput out;
-  e->apply(dark_frame(), out);  // first call allocates; time the steady state
+  e->apply(frame, out);  // first call allocates; time the steady state
   for (auto _ : state) {
-    e->apply(dark_frame(), out);
+    e->apply(frame, out);
     benchmark::DoNotOptimize(out.gray.data);
   }
   state.SetLabel(nn::kernel_isa() + " kernels, " + std::to_string(cv::getNumThreads()) + " threads");
 }
+
+void BM_Enhance(benchmark::State& state, const std::string& spec) { BM_EnhanceFrame(state, spec, dark_frame()); }
+void BM_EnhanceExtreme(benchmark::State& state, const std::string& spec) { BM_EnhanceFrame(state, spec, extreme_frame()); }
 
 // The alternative measured against the hand-written kernels: the same networks built layer by
 // layer in OpenCV DNN (network only, without the curves / Retinex step and 8-bit output).
@@ -151,7 +170,7 @@ void BM_OpenCvDnn(benchmark::State& state, const std::string& model) {
 
 const int kRegistered = [] {
   const std::vector<std::string> specs{
-      "none", "gamma:2", "gamma:4", "hist", "clahe",
+      "auto", "none", "gamma:2", "gamma:4", "hist", "clahe",
       "sci:easy", "sci:medium", "sci:difficult", "zerodcepp:scale=12", "zerodcepp:scale=8", "zerodce",
       "none+denoise=bilateral", "none+denoise=guided", "none+denoise=nlm", "none+denoise=temporal",
       "sci:medium+denoise=bilateral", "sci:medium+denoise=temporal"};
@@ -160,6 +179,11 @@ const int kRegistered = [] {
     if (spec == "zerodce" || spec.find("nlm") != std::string::npos) b->MinTime(2.0);
   }
   const fs::path onnx = shared_dir() / "models" / "test" / "egan_like_w4.onnx";
+  for (const std::string spec : {"auto", "sci:medium", "sci:medium+denoise=bilateral"}) {
+    benchmark::RegisterBenchmark((spec + " (extreme frame)").c_str(), BM_EnhanceExtreme, spec)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   const std::string onnx_spec = "onnx:" + onnx.string() + ",preset=enlightengan";
   benchmark::RegisterBenchmark("onnx:egan_like_w4.onnx,preset=enlightengan", BM_Enhance, onnx_spec)
       ->Unit(benchmark::kMillisecond)

@@ -95,6 +95,7 @@ int run_enhance(const EnhanceArgs& args) {
     Progress progress("enhance", folder->size());
     size_t done = 0;
     for (const auto& entry : folder->entries()) {
+      enhancer->reset();  // unrelated photos: nothing carries over from one to the next
       enhancer->apply(read_image(in_path / entry.relative_path), out);
       io::write_image_atomic(args.out / entry.relative_path, result_image(out, args.gray));
       progress.update(++done);
@@ -112,7 +113,7 @@ int run_enhance(const EnhanceArgs& args) {
   std::vector<double> enhance_ms;
   while (auto frame = dataset->next()) {
     Stopwatch t;
-    enhancer->apply(frame->image, out);
+    enhancer->apply_at(frame->image, frame->t_ns, out);
     enhance_ms.push_back(t.elapsed_ms());
     writer.write(*frame, result_image(out, args.gray));
     progress.update(enhance_ms.size());

@@ -172,7 +172,7 @@ int run(const Args& args) {
       if (c.width == 0) c.width = frame->image.cols, c.height = frame->image.rows;
       camera.emplace(c);
     }
-    enhancer->apply(frame->image, enhanced);
+    enhancer->apply_at(frame->image, frame->t_ns, enhanced);
     for (size_t s = 0; s < sides.size(); ++s) {
       Extracted e;
       Stopwatch sw;

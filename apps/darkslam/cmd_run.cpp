@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "command.h"
@@ -16,6 +17,7 @@
 #include "common/stats.h"
 #include "common/timer.h"
 #include "enhance/enhancer.h"
+#include "enhance/light.h"
 #include "io/atomic_file.h"
 #include "io/dataset.h"
 #include "io/settings.h"
@@ -32,7 +34,7 @@ namespace {
 struct RunArgs {
   std::string dataset;
   std::string config;
-  std::string enhancer = "none";
+  std::string enhancer = "auto";
   std::string models;
   std::string out;
   bool realtime = false;
@@ -102,6 +104,37 @@ nlohmann::json blackout_recovery(const Blackout& b, const std::vector<io::FrameS
   return j;
 }
 
+// What the front end saw and did on one frame (diagnostics.txt), so that a failed frame can
+// be explained: its light, the gain and curve applied, the keypoints found, the inliers tracked.
+struct FrameDiagnostics {
+  int64_t t_ns = 0;
+  io::TrackingState state = io::TrackingState::NotInitialized;
+  enhance::FrameLight light;
+  size_t keypoints = 0;
+  int inliers = 0;
+};
+
+void write_diagnostics(const fs::path& file, const std::vector<FrameDiagnostics>& rows) {
+  std::string text = "# timestamp state exposure_dn noise_dn gain gamma keypoints inliers\n";
+  for (const auto& r : rows) {
+    text += fmt::format("{:.6f} {} {:.3f} {:.3f} {:.3f} {:.3f} {} {}\n", static_cast<double>(r.t_ns) * 1e-9,
+                        io::to_string(r.state), r.light.exposure_dn, r.light.noise_dn, r.light.gain, r.light.gamma,
+                        r.keypoints, r.inliers);
+  }
+  io::write_text_atomic(file, text);
+}
+
+// The light of a frame whose enhancer did not measure it (every method but auto).
+enhance::FrameLight measure_light(const cv::Mat& image) {
+  cv::Mat gray = image;
+  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  const enhance::LightEstimate e = enhance::estimate_light(gray, 4);
+  enhance::FrameLight light;
+  light.exposure_dn = e.mean_dn;
+  light.noise_dn = e.noise_dn;
+  return light;
+}
+
 nlohmann::json timing_json(const std::vector<double>& ms) {
   const Summary s = summarize(ms);
   return {{"median", s.median}, {"mean", s.mean}, {"p95", s.p95}, {"count", s.count}};
@@ -117,7 +150,12 @@ int run(const RunArgs& a) {
   size_t n_blacked_out = 0;
 
   io::Settings settings;
-  if (!a.config.empty()) settings = io::Settings::load(a.config);
+  if (!a.config.empty()) {
+    settings = io::Settings::load(a.config);
+  } else if (dataset->settings_file()) {
+    settings = io::Settings::load(*dataset->settings_file());
+    spdlog::info("settings: {} (the dataset's own; --config overrides it)", dataset->settings_file()->string());
+  }
   std::optional<io::CameraParams> cam = settings.camera();
   if (!cam) cam = dataset->camera();
   if (!cam) {
@@ -145,6 +183,7 @@ int run(const RunArgs& a) {
                dataset->size(), enhancer->spec());
 
   std::vector<io::FrameStateRecord> states;
+  std::vector<FrameDiagnostics> diagnostics;
   std::vector<double> t_enhance, t_extract, t_track, t_total, t_pace;
   size_t n_frames = 0, n_tracked = 0, n_dropped = 0;
   std::optional<int64_t> first_t_ns, init_t_ns;
@@ -187,7 +226,8 @@ int run(const RunArgs& a) {
       ++n_blacked_out;
     }
     Stopwatch total;
-    enhancer->apply(frame->image, enhanced);
+    enhanced.light = {};
+    enhancer->apply_at(frame->image, frame->t_ns, enhanced);
     const double enhance_ms = total.elapsed_ms();
     if (!system) {
       if (cam->width == 0 || cam->height == 0) cam->width = enhanced.gray.cols, cam->height = enhanced.gray.rows;
@@ -196,6 +236,7 @@ int run(const RunArgs& a) {
              cam->width, cam->height);
       }
       camera = geometry::PinholeCamera(*cam);
+      options.extractor.fit_to_image(enhanced.gray.size(), settings);
       spdlog::info("{}", io::describe(*cam));
       spdlog::info("{}", options.describe());
       system = std::make_unique<slam::System>(camera, options);
@@ -217,6 +258,8 @@ int run(const RunArgs& a) {
     t_total.push_back(total.elapsed_ms() - r.pace_ms - (n_frames == 0 ? load_ms : 0.0));
     ++n_frames;
     states.push_back({frame->t_ns, r.outcome.state, r.outcome.map_id});
+    const enhance::FrameLight light = std::isnan(enhanced.light.exposure_dn) ? measure_light(frame->image) : enhanced.light;
+    diagnostics.push_back({frame->t_ns, r.outcome.state, light, r.n_keypoints, r.outcome.inliers});
     if (r.T_w_c) {
       ++n_tracked;
       n_localized += loaded && r.outcome.map_id == 0;
@@ -252,6 +295,7 @@ int run(const RunArgs& a) {
   const int trajectory_map = system->trajectory_map();
   io::write_trajectory(out_dir / "trajectory.txt", system->frame_trajectory(), io::TrajectoryFormat::Tum);
   io::write_state_log(out_dir / "states.txt", states);
+  write_diagnostics(out_dir / "diagnostics.txt", diagnostics);
   io::write_trajectory(out_dir / "keyframes.txt", system->keyframe_trajectory(), io::TrajectoryFormat::Tum);
   nlohmann::json other_maps = nlohmann::json::array();
   for (const int id : system->maps_with_frames()) {
@@ -366,7 +410,7 @@ int run(const RunArgs& a) {
                                    b["same_map"].get<bool>() ? "in the same map" : "in another map"));
     }
   }
-  fmt::print("wrote {}/trajectory.txt, states.txt, keyframes.txt, summary.json\n", out_dir.string());
+  fmt::print("wrote {}/trajectory.txt, states.txt, diagnostics.txt, keyframes.txt, summary.json\n", out_dir.string());
   return 0;
 }
 
@@ -375,12 +419,16 @@ RunFn setup(CLI::App& sub) {
   sub.add_option("--dataset", a->dataset, "Input sequence: tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE or PATH")
       ->required();
   sub.add_option("--config", a->config,
-                 "Settings YAML (ORB-SLAM2 keys Camera.*, ORBextractor.*; our DarkSLAM.* keys). Optional when the "
-                 "dataset carries its intrinsics (camera.yaml, sensor.yaml, calib.txt)");
+                 "Settings YAML (ORB-SLAM2 keys Camera.*, ORBextractor.*; our DarkSLAM.* keys). Default: the "
+                 "dataset's camera.yaml (TUM layout), read as settings; for EuRoC and KITTI their intrinsics. "
+                 "Extractor values that no file sets follow the image size");
   sub.add_option("--enhancer", a->enhancer, "Low-light enhancement spec (see `darkslam enhance --list`)")
       ->capture_default_str();
   sub.add_option("--models", a->models, "Folder of learned enhancer weights (default: $DARKSLAM_MODELS, ../shared/models)");
-  sub.add_option("--out", a->out, "Output folder: trajectory.txt, states.txt, keyframes.txt, summary.json")->required();
+  sub.add_option("--out", a->out,
+                 "Output folder: trajectory.txt, states.txt, diagnostics.txt (per frame: light, gain, keypoints, "
+                 "inliers), keyframes.txt, summary.json")
+      ->required();
   sub.add_flag("--realtime", a->realtime,
                "Pace input to the timestamps and drop frames the tracker cannot keep up with");
   sub.add_option("--seed", a->seed, "Seed for RANSAC sampling")->capture_default_str();

@@ -41,8 +41,9 @@ void Suite::validate() const {
   }
 }
 
+// "auto", the default front end, first: the report's headline row and column.
 std::vector<std::string> paper_enhancers() {
-  return {"none", "gamma:2", "gamma:4", "hist", "clahe", "zerodce", "zerodcepp", "sci:medium"};
+  return {"auto", "none", "gamma:2", "gamma:4", "hist", "clahe", "zerodce", "zerodcepp", "sci:medium"};
 }
 
 Suite paper_suite(const fs::path& shared_dir) {

@@ -15,7 +15,7 @@ set_property(SOURCE ${DARKSLAM_ENHANCE_KERNELS} learned.cpp zerodce.cpp zerodcep
              APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=fast)
 
 darkslam_module(enhance
-  SOURCES enhancer.cpp spec.cpp weights.cpp classical.cpp denoise.cpp onnx.cpp learned.cpp
+  SOURCES enhancer.cpp spec.cpp light.cpp auto_enhance.cpp weights.cpp classical.cpp denoise.cpp onnx.cpp learned.cpp
           zerodce.cpp zerodcepp.cpp sci.cpp nn.cpp ${DARKSLAM_ENHANCE_KERNELS}
   DEPS darkslam::common opencv_core opencv_imgproc opencv_dnn opencv_ximgproc opencv_photo
        nlohmann_json::nlohmann_json fmt::fmt)

@@ -138,7 +138,17 @@ class DenoisedEnhancer : public Enhancer {
     return s;
   }
 
-  void apply(const cv::Mat& in, EnhanceOutput& out) override {
+  void apply(const cv::Mat& in, EnhanceOutput& out) override { process(in, nullptr, out); }
+  void apply_at(const cv::Mat& in, int64_t t_ns, EnhanceOutput& out) override { process(in, &t_ns, out); }
+
+  void reset() override {
+    inner_->reset();
+    for (auto& d : denoisers_) d->reset();
+  }
+
+ private:
+  // t_ns: the frame's time when it has one.
+  void process(const cv::Mat& in, const int64_t* t_ns, EnhanceOutput& out) {
     check_input(in, spec());
     const cv::Mat* x = &in;
     for (size_t i = 0; i < denoisers_.size(); ++i) {
@@ -146,7 +156,11 @@ class DenoisedEnhancer : public Enhancer {
       denoisers_[i]->apply(*x, buffers_[i]);
       x = &buffers_[i];
     }
-    inner_->apply(*x, out);
+    if (t_ns) {
+      inner_->apply_at(*x, *t_ns, out);
+    } else {
+      inner_->apply(*x, out);
+    }
     bool post = false;
     cv::Mat g = out.gray;
     for (size_t i = 0; i < denoisers_.size(); ++i) {
@@ -161,12 +175,6 @@ class DenoisedEnhancer : public Enhancer {
     }
   }
 
-  void reset() override {
-    inner_->reset();
-    for (auto& d : denoisers_) d->reset();
-  }
-
- private:
   std::unique_ptr<Enhancer> inner_;
   std::vector<std::unique_ptr<Denoiser>> denoisers_;
   std::vector<cv::Mat> buffers_;

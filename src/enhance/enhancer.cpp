@@ -43,8 +43,46 @@ std::unique_ptr<Enhancer> make_onnx_from(ParamReader& p) {
   return make_onnx(o);
 }
 
+std::unique_ptr<Enhancer> make_auto_from(ParamReader& p) {
+  AutoOptions o;
+  o.lit = p.number("lit", o.lit, 0.0, 0.99);
+  o.target = p.number("target", o.target, 0.01, 0.99);
+  o.white = p.number("white", o.white, 0.05, 1.0);
+  o.max_gain = p.number("max_gain", o.max_gain, 1.0, 1000.0);
+  o.max_gamma = p.number("max_gamma", o.max_gamma, 1.0, 5.0);
+  o.tau_s = p.number("tau", o.tau_s, 0.0, 60.0);
+  o.snap = p.number("snap", o.snap, 1.01, 1000.0);
+  o.denoise = p.choice("denoise", o.denoise, {"bilateral", "none"});
+  o.strength = p.number("strength", o.strength, 0.1, 20.0);
+  o.min_noise = p.number("min_noise", o.min_noise, 0.0, 255.0);
+  o.fps = p.number("fps", o.fps, 0.1, 1000.0);
+  p.finish();
+  if (o.lit > o.target) {
+    fail("enhancer spec 'auto': parameter lit ({}) must be at most target ({}): a frame the curve would brighten "
+         "cannot count as well lit",
+         format_number(o.lit), format_number(o.target));
+  }
+  if (o.target >= o.white) {
+    fail("enhancer spec 'auto': parameter target ({}) must be below white ({}): the mean cannot be brighter than "
+         "the white point",
+         format_number(o.target), format_number(o.white));
+  }
+  return make_auto(o);
+}
+
 const std::vector<MethodDef>& methods() {
   static const std::vector<MethodDef> table{
+      {{"auto",
+        "lit=0.2 (mean brightness, fraction of 255, from which a frame is left alone; the correction fades in "
+        "below and is full from lit / 2 down), target=0.4 (mean output brightness, fraction of 255), white=0.9 (where the 99.5th percentile goes), "
+        "max_gain=64, max_gamma=2.5, tau=0.25 (seconds: how fast the parameters follow the light; 0: per frame), "
+        "snap=2 (a gain change larger than this factor is taken at once), denoise=bilateral (or none), "
+        "strength=2.5 (bilateral range in units of the output noise), min_noise=2 (levels; less is not "
+        "denoised), fps=30 (frame rate assumed without timestamps)",
+        "per frame from its measured exposure and noise: nothing when well lit, else a gain to the scene's white, "
+        "a gamma curve to the target brightness and noise-matched denoising; temporally smoothed (the default)"},
+       {},
+       [](ParamReader& p, const EnhancerOptions&) { return make_auto_from(p); }},
       {{"none", "", "the input as gray, unchanged"},
        {},
        [](ParamReader& p, const EnhancerOptions&) {

@@ -7,7 +7,9 @@
 // the grammar is in spec.h. An Enhancer is used by one thread at a time; it uses all cores.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -16,9 +18,18 @@
 
 namespace darkslam::enhance {
 
+// What a method measured of the frame's light and did about it (NaN: not measured).
+struct FrameLight {
+  double exposure_dn = std::numeric_limits<double>::quiet_NaN();  // mean brightness of the input
+  double noise_dn = std::numeric_limits<double>::quiet_NaN();     // input noise sigma at that brightness
+  double gain = std::numeric_limits<double>::quiet_NaN();         // brightness gain applied
+  double gamma = std::numeric_limits<double>::quiet_NaN();        // tone-curve exponent applied
+};
+
 struct EnhanceOutput {
   cv::Mat gray;   // CV_8UC1: what feature extraction uses
   cv::Mat color;  // CV_8UC3 BGR where the method makes a colour result; empty otherwise
+  FrameLight light;
 };
 
 class Enhancer {
@@ -29,6 +40,12 @@ class Enhancer {
   // `in` is 8-bit gray (CV_8UC1) or BGR (CV_8UC3). Internal buffers are reused between calls;
   // `out` may alias them, so its contents are valid until the next call.
   virtual void apply(const cv::Mat& in, EnhanceOutput& out) = 0;
+  // The same for a frame taken at t_ns: methods that follow the light over time (auto) use the
+  // clock instead of a nominal frame rate. Others ignore the time.
+  virtual void apply_at(const cv::Mat& in, int64_t t_ns, EnhanceOutput& out) {
+    (void)t_ns;
+    apply(in, out);
+  }
   // Forgets state carried between frames (temporal filters); a no-op for stateless methods.
   virtual void reset() {}
 };

@@ -20,6 +20,24 @@ std::unique_ptr<Enhancer> make_none();
 std::unique_ptr<Enhancer> make_gamma(double g);
 std::unique_ptr<Enhancer> make_hist();
 std::unique_ptr<Enhancer> make_clahe(double clip, int tiles);
+// "auto" (auto_enhance.cpp): gain, tone curve and denoising chosen per frame from its light.
+struct AutoOptions {
+  // Mean brightness (fraction of 255) from which a frame is left alone. ORB-SLAM2's fixed FAST
+  // thresholds keep their corners down to about 25 DN (docs/benchmarks.md, "The benchmark
+  // levels without enhancement"); twice that leaves a margin.
+  double lit = 0.2;
+  double target = 0.4;     // mean output brightness the curve aims for, fraction of 255
+  double white = 0.9;      // where the scene's 99.5th percentile goes, fraction of 255
+  double max_gain = 64;    // brightness gain at most
+  double max_gamma = 2.5;  // curve exponent at most
+  double tau_s = 0.25;     // time constant of the parameters [s]; 0: per frame, unsmoothed
+  double snap = 2;         // a wanted gain this many times off the current one is taken at once
+  std::string denoise = "bilateral";  // or none
+  double strength = 2.5;   // bilateral range sigma in units of the output noise
+  double min_noise = 2;    // output noise [levels] below which nothing is denoised
+  double fps = 30;         // frame rate assumed when frames come without timestamps
+};
+std::unique_ptr<Enhancer> make_auto(const AutoOptions& options);
 // A learned model: colour result, gray = Y of it.
 std::unique_ptr<Enhancer> make_learned(std::unique_ptr<LearnedModel> model);
 

@@ -149,7 +149,7 @@ MatchingResult run_matching(io::Dataset& dataset, enhance::Enhancer& enhancer, F
   size_t done = 0;
   io::Frame frame;
   for (size_t index = 0; load(index, frame); index += options.step) {
-    enhancer.apply(frame.image, enhanced);
+    enhancer.apply_at(frame.image, frame.t_ns, enhanced);
     if (enhanced.gray.empty() || enhanced.gray.type() != CV_8UC1) {
       fail("matches: enhancer '{}' returned no 8-bit gray image for {}", result.enhancer, frame.path.string());
     }

@@ -35,6 +35,36 @@ double intensity_std(const cv::Mat& image, const cv::Rect& rect) {
 }
 }  // namespace
 
+double level_noise_sigma(const cv::Mat& gray, int step) {
+  constexpr int kR = 3, kMax = 4 * 255 + 1;
+  if (gray.rows <= 2 * kR || gray.cols <= 2 * kR) return 0.0;
+  std::vector<uint32_t> hist(kMax, 0);
+  uint64_t n = 0;
+  for (int y = kR; y < gray.rows - kR; y += step) {
+    const uchar* up = gray.ptr<uchar>(y - kR);
+    const uchar* mid = gray.ptr<uchar>(y);
+    const uchar* down = gray.ptr<uchar>(y + kR);
+    for (int x = kR; x < gray.cols - kR; x += step) {
+      const int r = up[x] + down[x] + mid[x - kR] + mid[x + kR] - 4 * mid[x];
+      ++hist[static_cast<size_t>(std::min(kMax - 1, std::abs(r)))];
+      ++n;
+    }
+  }
+  // Median of |r|, value k spread over [k - 1/2, k + 1/2) (0 over [0, 1/2)).
+  const double half = 0.5 * static_cast<double>(n);
+  uint64_t below = 0;
+  double median = kMax - 1;
+  for (int k = 0; k < kMax; ++k) {
+    if (hist[k] > 0 && static_cast<double>(below + hist[k]) >= half) {
+      const double lo = k == 0 ? 0.0 : k - 0.5, width = k == 0 ? 0.5 : 1.0;
+      median = lo + width * (half - static_cast<double>(below)) / hist[k];
+      break;
+    }
+    below += hist[k];
+  }
+  return median * 1.482602218505602 / std::sqrt(20.0);
+}
+
 std::string to_string(DescriptorBackend backend) {
   return backend == DescriptorBackend::OpenCV ? "opencv" : "builtin";
 }
@@ -54,7 +84,15 @@ OrbExtractorOptions OrbExtractorOptions::from(const io::Settings& settings) {
   o.adaptive_threshold = settings.integer_or("ORBextractor.adaptiveThreshold", o.adaptive_threshold ? 1 : 0) != 0;
   o.adaptive_ratio = settings.number_or("ORBextractor.adaptiveRatio", o.adaptive_ratio);
   o.adaptive_min_th = settings.integer_or("ORBextractor.adaptiveMinThFAST", o.adaptive_min_th);
+  const int noise_aware = settings.integer_or("ORBextractor.noiseAware", o.noise_aware ? 1 : 0);
+  if (noise_aware != 0 && noise_aware != 1) {
+    fail("{}: ORBextractor.noiseAware {} (expected 0 or 1)", settings.source().string(), noise_aware);
+  }
+  o.noise_aware = noise_aware == 1;
+  o.noise_ini_factor = settings.number_or("ORBextractor.noiseFactorIni", o.noise_ini_factor);
+  o.noise_min_factor = settings.number_or("ORBextractor.noiseFactorMin", o.noise_min_factor);
   o.quadtree_oversample = settings.number_or("ORBextractor.quadtreeOversample", o.quadtree_oversample);
+  o.cell_size = settings.integer_or("ORBextractor.cellSize", o.cell_size);
   o.per_level_by_area = settings.integer_or("ORBextractor.levelsByArea", o.per_level_by_area ? 1 : 0) != 0;
   const std::string descriptor = settings.string("ORBextractor.descriptor").value_or(to_string(o.descriptor));
   if (descriptor == "opencv") {
@@ -72,6 +110,23 @@ OrbExtractorOptions OrbExtractorOptions::from(const io::Settings& settings) {
   return o;
 }
 
+void OrbExtractorOptions::fit_to_image(cv::Size size, const io::Settings& settings) {
+  if (size.width <= 0 || size.height <= 0) fail("ORB extractor: image size {}x{}", size.width, size.height);
+  const double area_ratio = static_cast<double>(size.area()) / (640.0 * 480.0);
+  if (!settings.has("ORBextractor.nFeatures")) {
+    n_features = std::max(300, static_cast<int>(std::lround(1000.0 * area_ratio)));
+  }
+  if (!settings.has("ORBextractor.nLevels")) {
+    const double shorter = std::min(size.width, size.height);
+    const int fit = 1 + static_cast<int>(std::floor(std::log(std::max(1.0, shorter / 100.0)) / std::log(scale_factor)));
+    n_levels = std::clamp(fit, 1, 8);
+  }
+  if (!settings.has("ORBextractor.cellSize")) {
+    cell_size = std::clamp(static_cast<int>(std::lround(30.0 * std::sqrt(area_ratio))), 15, 45);
+  }
+  validate();
+}
+
 void OrbExtractorOptions::validate() const {
   if (n_features <= 0) fail("ORB extractor: n_features {} (expected a positive count)", n_features);
   if (!(scale_factor > 1.0)) fail("ORB extractor: scale_factor {} (expected a value above 1)", scale_factor);
@@ -85,6 +140,10 @@ void OrbExtractorOptions::validate() const {
     fail("ORB extractor: quadtree_oversample {} (expected at least 1)", quadtree_oversample);
   }
   if (!(adaptive_ratio > 0)) fail("ORB extractor: adaptive_ratio {} (expected a positive factor)", adaptive_ratio);
+  if (!(noise_ini_factor > 0) || !(noise_min_factor > 0) || noise_min_factor > noise_ini_factor) {
+    fail("ORB extractor: noise factors {} / {} (expected positive, the fallback's at most the first's)",
+         noise_ini_factor, noise_min_factor);
+  }
   if (adaptive_min_th < 1 || adaptive_min_th > min_th_fast) {
     fail("ORB extractor: adaptive_min_th {} (expected 1 to min_th_fast = {})", adaptive_min_th, min_th_fast);
   }
@@ -94,6 +153,7 @@ std::string OrbExtractorOptions::describe() const {
   std::string adaptive = adaptive_threshold
                              ? fmt::format("adaptive (ratio {}, floor {})", adaptive_ratio, adaptive_min_th)
                              : std::string("fixed");
+  if (noise_aware) adaptive += fmt::format(", noise-aware ({} / {} sigma)", noise_ini_factor, noise_min_factor);
   return fmt::format("ORB extractor: {} features, {} levels, scale {}, FAST {} / {} on {} px cells, {} thresholds, "
                      "quadtree oversample {}, levels by {}, {} descriptors",
                      n_features, n_levels, scale_factor, ini_th_fast, min_th_fast, cell_size, adaptive,
@@ -257,6 +317,15 @@ void OrbExtractor::process_level(int level) {
         lv.cell_min[k] = std::clamp(static_cast<int>(std::lround(static_cast<double>(lv.cell_ini[k]) * min / ini)),
                                     options_.adaptive_min_th, lv.cell_ini[k]);
       }
+    }
+  }
+  if (options_.noise_aware) {
+    st.noise_sigma = level_noise_sigma(lv.image);
+    const int floor_ini = std::min(255, static_cast<int>(std::ceil(options_.noise_ini_factor * st.noise_sigma)));
+    const int floor_min = std::min(255, static_cast<int>(std::ceil(options_.noise_min_factor * st.noise_sigma)));
+    for (size_t k = 0; k < n_cells; ++k) {
+      lv.cell_ini[k] = std::max(lv.cell_ini[k], floor_ini);
+      lv.cell_min[k] = std::min(lv.cell_ini[k], std::max(lv.cell_min[k], floor_min));
     }
   }
   const int lowest = *std::min_element(lv.cell_min.begin(), lv.cell_min.end());

@@ -49,6 +49,16 @@ struct OrbExtractorOptions {
   double adaptive_ratio = 0.5;
   int adaptive_min_th = 3;
 
+  // Noise-aware thresholds (ORBextractor.noiseAware, .noiseFactorIni, .noiseFactorMin). The
+  // noise sigma of each level is measured on the level itself (level_noise_sigma below), and
+  // no cell's thresholds go under noise_ini_factor * sigma (first) and noise_min_factor * sigma
+  // (fallback), over ini_th_fast and min_th_fast if need be. FAST compares a pixel with a ring
+  // of radius 3; for Gaussian noise the factors give few corners on noise alone (see
+  // docs/benchmarks.md, "Noise-aware FAST thresholds"), whatever the gain applied before.
+  bool noise_aware = false;
+  double noise_ini_factor = 4.0;
+  double noise_min_factor = 3.5;
+
   // Quadtree nodes per level as a multiple of the level's feature count; the strongest node
   // winners are kept. 1 is ORB-SLAM2 (one feature per node, the most even spread); larger
   // values keep stronger, more repeatable corners at the cost of spread (see docs/benchmarks.md).
@@ -66,6 +76,13 @@ struct OrbExtractorOptions {
   static OrbExtractorOptions from(const io::OrbParams& params);
   // ORBextractor.* keys including the adaptive ones above.
   static OrbExtractorOptions from(const io::Settings& settings);
+  // The feature count, pyramid levels and FAST cell size for images of `size`, each only where
+  // `settings` does not set it (ORBextractor.nFeatures, .nLevels, .cellSize). ORB-SLAM2's values
+  // (1000, 8, 30 px) are for 640x480; elsewhere the features keep their density per pixel
+  // (at least 300: initialization needs matches), the coarsest level keeps a shorter side of
+  // at least 100 px (a 19 px border on each side leaves room for corners) and the cells keep
+  // their share of the image (30 px * sqrt(area ratio), 15 to 45 px).
+  void fit_to_image(cv::Size size, const io::Settings& settings);
   // Throws darkslam::Error naming the bad field.
   void validate() const;
   // One line for the start-up echo of a run's configuration.
@@ -82,8 +99,17 @@ struct OrbLevelStats {
   int candidates = 0;       // corners found before the quadtree
   int kept = 0;             // keypoints returned for this level
   double mean_ini_threshold = 0;  // mean first threshold over cells (differs from ini_th_fast
-                                  // only with adaptive_threshold)
+                                  // only with adaptive or noise-aware thresholds)
+  double noise_sigma = 0;         // measured noise of the level (noise_aware only; 0 otherwise)
 };
+
+// Noise standard deviation of an 8-bit image as FAST sees it: the median absolute value of
+// r = I(x-3,y) + I(x+3,y) + I(x,y-3) + I(x,y+3) - 4 I(x,y) (a Laplacian at FAST's radius, which
+// cancels smooth shading; var r = 20 sigma^2 for white noise, and for noise correlated over
+// less than 3 pixels, as after a small smoothing filter) times 1.4826 / sqrt(20). The median
+// keeps texture and edges, a minority of pixels in most images, from inflating it. Every
+// `step`-th row and column is sampled.
+double level_noise_sigma(const cv::Mat& gray, int step = 2);
 
 class OrbExtractor {
  public:

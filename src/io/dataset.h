@@ -70,6 +70,9 @@ class Dataset {
   // Intrinsics carried by the dataset itself (camera.yaml for TUM layouts written by us,
   // sensor.yaml for EuRoC, calib.txt for KITTI), if any.
   const std::optional<CameraParams>& camera() const { return camera_; }
+  // An ORB-SLAM2 settings file the dataset carries (camera.yaml of the TUM layout), read as the
+  // run's settings when none is given: its ORBextractor.* keys count, not only its intrinsics.
+  const std::optional<std::filesystem::path>& settings_file() const { return settings_file_; }
   // Files of the layout besides the images (rgb.txt, groundtruth.txt, ...), relative to root;
   // writers of derived datasets copy them.
   const std::vector<std::filesystem::path>& metadata_files() const { return metadata_; }
@@ -84,6 +87,7 @@ class Dataset {
   DatasetOptions options_;
   std::optional<Trajectory> ground_truth_;
   std::optional<CameraParams> camera_;
+  std::optional<std::filesystem::path> settings_file_;
   std::vector<std::filesystem::path> metadata_;
   cv::Size first_size_;
 };

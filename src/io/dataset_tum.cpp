@@ -35,7 +35,10 @@ class TumDataset : public ImageListDataset {
     if (fs::exists(root / "groundtruth.txt")) {
       ground_truth_ = read_trajectory(root / "groundtruth.txt", TrajectoryFormat::Tum);
     }
-    if (fs::exists(root / "camera.yaml")) camera_ = Settings::load(root / "camera.yaml").camera();
+    if (fs::exists(root / "camera.yaml")) {
+      camera_ = Settings::load(root / "camera.yaml").camera();
+      settings_file_ = root / "camera.yaml";
+    }
   }
 };
 

@@ -18,6 +18,10 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   // seeds CR-T 1.0 and ATE 2.0-2.8 cm against 0.80-1.0 and 3.0-4.5 cm with ORB-SLAM2's one per
   // node (docs/benchmarks.md, "SLAM core"); spread-out weak corners do not survive fast rotation.
   if (!s.has("ORBextractor.quadtreeOversample")) o.extractor.quadtree_oversample = kDefaultQuadtreeOversample;
+  // SLAM default: FAST thresholds above the measured noise (ORBextractor.noiseAware: 0 for
+  // ORB-SLAM2's fixed pair). More F-RANSAC inliers on every benchmark level with every
+  // enhancer tried, none fewer on well-lit frames (docs/benchmarks.md, "Noise-aware FAST thresholds").
+  if (!s.has("ORBextractor.noiseAware")) o.extractor.noise_aware = true;
   o.frame_rate_hz = s.number_or("Camera.fps", o.frame_rate_hz);
   if (!(o.frame_rate_hz > 0)) o.frame_rate_hz = 30.0;
   o.init_features_factor = s.integer_or("DarkSLAM.init.featuresFactor", o.init_features_factor);

@@ -35,7 +35,7 @@ const char* kMinimal =
 TEST(BenchSuite, PaperSuiteHasTheIssuesCells) {
   const Suite s = paper_suite("/shared");
   EXPECT_EQ(s.runs, 5u);
-  EXPECT_EQ(s.enhancers, (std::vector<std::string>{"none", "gamma:2", "gamma:4", "hist", "clahe", "zerodce",
+  EXPECT_EQ(s.enhancers, (std::vector<std::string>{"auto", "none", "gamma:2", "gamma:4", "hist", "clahe", "zerodce",
                                                    "zerodcepp", "sci:medium"}));
   ASSERT_EQ(s.sequences.size(), 8u);
   EXPECT_EQ(s.sequences[0].name, "fr1_rpy");
@@ -105,7 +105,7 @@ TEST(BenchSuite, ReadsEveryKeyOfAYamlFile) {
   EXPECT_EQ(s.max_frames, 200u);
   EXPECT_DOUBLE_EQ(s.timeout_s, 90.0);
   EXPECT_EQ(s.run_args, std::vector<std::string>{"--no-mapping-thread"});
-  EXPECT_EQ(s.enhancers, (std::vector<std::string>{"none", "gamma:2", "sci:medium"}));
+  EXPECT_EQ(s.enhancers, (std::vector<std::string>{"auto", "none", "gamma:2", "sci:medium"}));
   EXPECT_EQ(s.matching.step, 2u);
   EXPECT_EQ(s.matching.max_frames, 50u);
   ASSERT_EQ(s.sequences.size(), 5u);
@@ -237,7 +237,7 @@ TEST(BenchSuite, DatasetOverridesSelectByNameAndAddSpecs) {
   EXPECT_EQ(s.sequences[2].scoring.rot_from, eval::RotationSource::Orientations);
   EXPECT_EQ(s.sequences[3].name, "my_seq_2");  // names stay unique
   EXPECT_EQ(s.runs, 1u);
-  EXPECT_EQ(s.enhancers.size(), 8u);  // untouched
+  EXPECT_EQ(s.enhancers.size(), 9u);  // untouched
 
   Suite added = paper_suite("/shared");
   SuiteOverrides only_new;
@@ -252,7 +252,7 @@ TEST(BenchSuite, EnhancerOverridesSelectKnownAndAddOthers) {
   SuiteOverrides add;
   add.enhancers = {"onnx:/m/egan.onnx,preset=enlightengan"};
   apply_overrides(s, add);
-  EXPECT_EQ(s.enhancers.size(), 9u);
+  EXPECT_EQ(s.enhancers.size(), 10u);
   EXPECT_EQ(s.enhancers.back(), "onnx:/m/egan.onnx,preset=enlightengan");
 
   Suite t = paper_suite("/shared");

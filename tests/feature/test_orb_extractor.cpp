@@ -465,3 +465,105 @@ TEST(OrbExtractor, AdaptiveThresholdFollowsLocalContrast) {
   EXPECT_GT(lit_threshold, 2 * dark_threshold);
   EXPECT_EQ(ours.keypoints.size(), 1000u);
 }
+
+namespace {
+
+// `clean` plus white Gaussian noise of `sigma` levels (seeded), saturated to 8 bits.
+cv::Mat with_noise(const cv::Mat& clean, double sigma, uint64_t seed) {
+  cv::Mat noise(clean.size(), CV_32F), f;
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, sigma);
+  clean.convertTo(f, CV_32F);
+  f += noise;
+  cv::Mat out;
+  f.convertTo(out, CV_8U);
+  return out;
+}
+
+// Fraction of the keypoints of `a` with a keypoint of `b` at the same level within 2 px.
+double repeatability(const std::vector<cv::KeyPoint>& a, const std::vector<cv::KeyPoint>& b) {
+  if (a.empty()) return 0.0;
+  int repeated = 0;
+  for (const cv::KeyPoint& p : a) {
+    repeated += std::any_of(b.begin(), b.end(), [&](const cv::KeyPoint& q) {
+      return q.octave == p.octave && cv::norm(q.pt - p.pt) <= 2.0 * std::pow(1.2, p.octave);
+    });
+  }
+  return static_cast<double>(repeated) / static_cast<double>(a.size());
+}
+
+}  // namespace
+
+TEST(OrbExtractor, LevelNoiseSigmaMeasuresWhiteNoiseOnAShadedImage) {
+  cv::Mat ramp(480, 640, CV_8UC1);
+  for (int y = 0; y < ramp.rows; ++y) {
+    for (int x = 0; x < ramp.cols; ++x) ramp.at<uint8_t>(y, x) = static_cast<uint8_t>(40 + (x + y) / 8);
+  }
+  for (double sigma : {1.5, 3.0, 8.0}) {
+    EXPECT_NEAR(level_noise_sigma(with_noise(ramp, sigma, 3)), sigma, 0.1 * sigma) << sigma;
+  }
+  EXPECT_LT(level_noise_sigma(ramp), 0.8);  // rounding of the ramp only
+}
+
+// Noise alone: ORB-SLAM2's fixed 20 / 7 finds corners all over a flat noisy frame; thresholds
+// above the measured noise find few.
+TEST(OrbExtractor, NoiseAwareThresholdsFindFewCornersOnNoiseAlone) {
+  const cv::Mat flat(480, 640, CV_8UC1, cv::Scalar(128));
+  const cv::Mat noisy = with_noise(flat, 6.0, 5);
+  OrbExtractorOptions aware;
+  aware.noise_aware = true;
+  const Extracted fixed = extract(noisy);
+  OrbExtractor extractor(aware);
+  Extracted ours;
+  extractor.extract(noisy, ours.keypoints, ours.descriptors);
+  EXPECT_NEAR(extractor.last_level_stats()[0].noise_sigma, 6.0, 0.6);
+  EXPECT_GT(fixed.keypoints.size(), 500u);
+  EXPECT_LT(ours.keypoints.size(), fixed.keypoints.size() / 8) << ours.keypoints.size() << " vs " << fixed.keypoints.size();
+}
+
+// A real frame with strong noise (as after a large gain): the corners the noise-aware
+// thresholds keep repeat between two noise draws more often than the fixed thresholds' do, and
+// a clean frame keeps ORB-SLAM2's thresholds (its measured noise is below 20 / 3).
+TEST(OrbExtractor, NoiseAwareCornersRepeatAcrossNoiseDraws) {
+  DARKSLAM_REQUIRE_SHARED();
+  const cv::Mat image = test::tum_rpy_frame(200);
+  OrbExtractorOptions aware;
+  aware.noise_aware = true;
+  const cv::Mat a = with_noise(image, 8.0, 1), b = with_noise(image, 8.0, 2);
+  const double fixed_rep = repeatability(extract(a).keypoints, extract(b).keypoints);
+  const double aware_rep = repeatability(extract(a, aware).keypoints, extract(b, aware).keypoints);
+  EXPECT_GT(aware_rep, fixed_rep + 0.05) << aware_rep << " vs " << fixed_rep;
+  OrbExtractor extractor(aware);
+  Extracted clean;
+  extractor.extract(image, clean.keypoints, clean.descriptors);
+  EXPECT_DOUBLE_EQ(extractor.last_level_stats()[0].mean_ini_threshold, 20.0);
+  EXPECT_EQ(clean.keypoints.size(), extract(image).keypoints.size());
+}
+
+TEST(OrbExtractor, DefaultsFollowTheImageSizeUnlessASettingsFileSetsThem) {
+  const io::Settings none;
+  OrbExtractorOptions vga;
+  vga.fit_to_image({640, 480}, none);
+  EXPECT_EQ(vga.n_features, 1000);
+  EXPECT_EQ(vga.n_levels, 8);
+  EXPECT_EQ(vga.cell_size, 30);
+  OrbExtractorOptions small;
+  small.fit_to_image({240, 180}, none);
+  EXPECT_EQ(small.n_features, 300);
+  EXPECT_EQ(small.n_levels, 4);  // 180 / 1.2^3 = 104 px, the last level of at least 100 px
+  EXPECT_EQ(small.cell_size, 15);
+  OrbExtractorOptions wide;
+  wide.fit_to_image({1226, 370}, none);
+  EXPECT_EQ(wide.n_features, 1477);
+  EXPECT_EQ(wide.n_levels, 8);
+  EXPECT_EQ(wide.cell_size, 36);
+
+  io::Settings file;
+  file.set("ORBextractor.nFeatures", "2000");
+  file.set("ORBextractor.nLevels", "6");
+  OrbExtractorOptions set = OrbExtractorOptions::from(file);
+  set.fit_to_image({240, 180}, file);
+  EXPECT_EQ(set.n_features, 2000);
+  EXPECT_EQ(set.n_levels, 6);
+  EXPECT_EQ(set.cell_size, 15);
+}

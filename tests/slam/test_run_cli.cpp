@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "io/state_log.h"
@@ -237,4 +238,75 @@ TEST(RunCli, BadBlackoutIsAUsageError) {
     EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.output;
     EXPECT_NE(r.output.find("START:SECONDS"), std::string::npos) << bad << ": " << r.output;
   }
+}
+
+// The default front end: `auto` enhancement, the dataset's own camera.yaml read as settings
+// (ORBextractor.* keys included), and diagnostics.txt with a row per frame saying what the
+// front end measured and did. A darkened copy of the first frames of fr1_rpy (the benchmark's
+// dark level, built by the test support) gets a gain; the well-lit original passes unchanged.
+TEST(RunCli, DefaultFrontEndWritesPerFrameDiagnostics) {
+  DARKSLAM_REQUIRE_SHARED();
+  test::TempDir dir;
+  // A TUM copy of fr1_rpy's first 60 frames with a camera.yaml that sets the feature count.
+  const fs::path seq = dir / "seq";
+  fs::create_directories(seq / "rgb");
+  std::ifstream list(tum() + "/rgb.txt");
+  std::string line, rgb;
+  int n = 0;
+  while (std::getline(list, line) && n < 60) {
+    if (line.empty() || line[0] == '#') continue;
+    const auto space = line.find(' ');
+    fs::copy_file(fs::path(tum()) / line.substr(space + 1), seq / line.substr(space + 1));
+    rgb += line + "\n";
+    ++n;
+  }
+  test::write_file(seq / "rgb.txt", rgb);
+  std::string camera = io::read_file(fs::path(tum()) / "camera.yaml");
+  test::write_file(seq / "camera.yaml", camera + "ORBextractor.nFeatures: 1234\n");
+  auto r = test::run_command(exe() + " run --dataset " + seq.string() + " --out " + (dir / "out").string() +
+                             " --no-mapping-thread --seed 1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("1234 features"), std::string::npos) << "camera.yaml read as settings:\n" << r.output;
+  EXPECT_NE(r.output.find("noise-aware"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+  EXPECT_EQ(j["enhancer"].get<std::string>().rfind("auto:", 0), 0u) << j["enhancer"];
+
+  const std::string diag = io::read_file(dir / "out" / "diagnostics.txt");
+  std::istringstream in(diag);
+  std::getline(in, line);
+  EXPECT_EQ(line, "# timestamp state exposure_dn noise_dn gain gamma keypoints inliers");
+  const auto states = io::read_state_log(dir / "out" / "states.txt");
+  size_t rows = 0, ok_with_inliers = 0;
+  while (std::getline(in, line)) {
+    std::istringstream f(line);
+    double t = 0, exposure = 0, noise = 0, gain = 0, gamma = 0;
+    std::string state;
+    int keypoints = 0, inliers = 0;
+    ASSERT_TRUE(f >> t >> state >> exposure >> noise >> gain >> gamma >> keypoints >> inliers) << line;
+    ASSERT_LT(rows, states.size());
+    EXPECT_EQ(state, io::to_string(states[rows].state));
+    EXPECT_GT(exposure, 60.0) << line;  // well lit
+    EXPECT_GT(noise, 0.0) << line;
+    EXPECT_EQ(gain, 1.0) << line;
+    EXPECT_GT(keypoints, 1000) << line;
+    ok_with_inliers += state == "OK" && inliers >= 30;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 60u);
+  EXPECT_GT(ok_with_inliers, 30u);
+
+  // The benchmark's dark level: the same diagnostics show the gain that auto applied.
+  const fs::path dark = test::dark_benchmark_dir() / "fr1_rpy_dark";
+  r = test::run_command(exe() + " run --dataset " + dark.string() + " --config " + tum() + "/camera.yaml --out " +
+                        (dir / "dark").string() + " --max-frames 30 --no-mapping-thread -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::istringstream d(io::read_file(dir / "dark" / "diagnostics.txt"));
+  std::getline(d, line);
+  std::getline(d, line);
+  std::istringstream f(line);
+  double t = 0, exposure = 0, noise = 0, gain = 0;
+  std::string state;
+  ASSERT_TRUE(f >> t >> state >> exposure >> noise >> gain) << line;
+  EXPECT_LT(exposure, 20.0) << line;
+  EXPECT_GT(gain, 3.0) << line;
 }
