@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -111,23 +112,32 @@ int run_enhance(const EnhanceArgs& args) {
   Progress progress("enhance", dataset->size());
   Stopwatch clock;
   std::vector<double> enhance_ms;
+  // Flicker: mean absolute change of the output's mean brightness from one frame to the next
+  // (on a static scene, what the method adds to the light's own changes).
+  double previous_mean = -1, flicker_sum = 0;
   while (auto frame = dataset->next()) {
     Stopwatch t;
     enhancer->apply_at(frame->image, frame->t_ns, out);
     enhance_ms.push_back(t.elapsed_ms());
+    const double mean = cv::mean(out.gray)[0];
+    if (previous_mean >= 0) flicker_sum += std::fabs(mean - previous_mean);
+    previous_mean = mean;
     writer.write(*frame, result_image(out, args.gray));
     progress.update(enhance_ms.size());
   }
   writer.finish();
   progress.finish();
   const Summary ms = summarize(enhance_ms);
-  spdlog::info("{} frames enhanced into {} ({:.1f} ms per frame for the enhancer, median {:.1f}; {:.1f} s in all)",
-               ms.count, args.out.string(), ms.mean, ms.median, clock.elapsed_s());
+  const double flicker = ms.count > 1 ? flicker_sum / static_cast<double>(ms.count - 1) : 0.0;
+  spdlog::info("{} frames enhanced into {} ({:.1f} ms per frame for the enhancer, median {:.1f}; {:.1f} s in all); "
+               "flicker {:.3f} levels (mean |change| of the output's mean brightness between frames)",
+               ms.count, args.out.string(), ms.mean, ms.median, clock.elapsed_s(), flicker);
   if (!args.json.empty()) {
     const nlohmann::json j = {{"enhancer", enhancer->spec()},
                               {"input", args.in},
                               {"frames", ms.count},
                               {"gray", args.gray},
+                              {"flicker_dn", flicker},
                               {"enhance_ms", {{"median", ms.median}, {"mean", ms.mean}, {"p95", ms.p95}}}};
     io::write_text_atomic(args.json, j.dump(2) + "\n");
   }

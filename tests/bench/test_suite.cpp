@@ -105,7 +105,7 @@ TEST(BenchSuite, ReadsEveryKeyOfAYamlFile) {
   EXPECT_EQ(s.max_frames, 200u);
   EXPECT_DOUBLE_EQ(s.timeout_s, 90.0);
   EXPECT_EQ(s.run_args, std::vector<std::string>{"--no-mapping-thread"});
-  EXPECT_EQ(s.enhancers, (std::vector<std::string>{"auto", "none", "gamma:2", "sci:medium"}));
+  EXPECT_EQ(s.enhancers, (std::vector<std::string>{"none", "gamma:2", "sci:medium"}));
   EXPECT_EQ(s.matching.step, 2u);
   EXPECT_EQ(s.matching.max_frames, 50u);
   ASSERT_EQ(s.sequences.size(), 5u);

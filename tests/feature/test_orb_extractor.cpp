@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 #include <opencv2/features2d.hpp>
@@ -517,6 +518,8 @@ TEST(OrbExtractor, NoiseAwareThresholdsFindFewCornersOnNoiseAlone) {
   Extracted ours;
   extractor.extract(noisy, ours.keypoints, ours.descriptors);
   EXPECT_NEAR(extractor.last_level_stats()[0].noise_sigma, 6.0, 0.6);
+  std::printf("noise alone (sigma 6): %zu keypoints with fixed 20 / 7, %zu noise-aware (level-0 sigma %.2f)\n",
+              fixed.keypoints.size(), ours.keypoints.size(), extractor.last_level_stats()[0].noise_sigma);
   EXPECT_GT(fixed.keypoints.size(), 500u);
   EXPECT_LT(ours.keypoints.size(), fixed.keypoints.size() / 8) << ours.keypoints.size() << " vs " << fixed.keypoints.size();
 }
@@ -532,6 +535,7 @@ TEST(OrbExtractor, NoiseAwareCornersRepeatAcrossNoiseDraws) {
   const cv::Mat a = with_noise(image, 8.0, 1), b = with_noise(image, 8.0, 2);
   const double fixed_rep = repeatability(extract(a).keypoints, extract(b).keypoints);
   const double aware_rep = repeatability(extract(a, aware).keypoints, extract(b, aware).keypoints);
+  std::printf("repeatability between two noise draws (sigma 8): fixed %.3f, noise-aware %.3f\n", fixed_rep, aware_rep);
   EXPECT_GT(aware_rep, fixed_rep + 0.05) << aware_rep << " vs " << fixed_rep;
   OrbExtractor extractor(aware);
   Extracted clean;
