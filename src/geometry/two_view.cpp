@@ -5,6 +5,7 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <numeric>
 #include <opencv2/calib3d.hpp>
@@ -104,7 +105,7 @@ struct CheckResult {
 // Triangulates the inliers for one motion hypothesis and counts the points that are in front of
 // both cameras and reproject within 2 sigma (squared error below 4 sigma^2, as ORB-SLAM).
 CheckResult check_motion(const Hypothesis& h, const std::vector<Vec2>& p1, const std::vector<Vec2>& p2,
-                         const std::vector<bool>& inliers, const Mat33& K, double sigma) {
+                         const std::vector<bool>& inliers, const Mat33& K, double sigma, int parallax_rank) {
   CheckResult r;
   r.points.assign(p1.size(), Vec3::Zero());
   r.good.assign(p1.size(), false);
@@ -137,8 +138,10 @@ CheckResult check_motion(const Hypothesis& h, const std::vector<Vec2>& p1, const
     r.good[i] = cos_par < 0.99998;
   }
   if (!parallaxes.empty()) {
-    std::sort(parallaxes.begin(), parallaxes.end());
-    r.parallax_deg = parallaxes[parallaxes.size() / 2] * 180.0 / M_PI;
+    // The parallax that the parallax_rank-th best point reaches (the least of all with fewer).
+    std::sort(parallaxes.begin(), parallaxes.end(), std::greater<>());
+    const size_t k = std::min(parallaxes.size(), static_cast<size_t>(std::max(1, parallax_rank))) - 1;
+    r.parallax_deg = parallaxes[k] * 180.0 / M_PI;
   }
   return r;
 }
@@ -290,7 +293,7 @@ TwoViewResult reconstruct_two_view(const std::vector<Vec2>& px1, const std::vect
   }
   const int n_inliers = static_cast<int>(std::count(chosen.inliers.begin(), chosen.inliers.end(), true));
   std::vector<CheckResult> checks;
-  for (const auto& h : hyps) checks.push_back(check_motion(h, px1, px2, chosen.inliers, K, o.sigma_px));
+  for (const auto& h : hyps) checks.push_back(check_motion(h, px1, px2, chosen.inliers, K, o.sigma_px, o.min_triangulated));
   size_t best = 0;
   for (size_t i = 1; i < checks.size(); ++i)
     if (checks[i].n_good > checks[best].n_good) best = i;

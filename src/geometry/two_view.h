@@ -18,7 +18,11 @@ namespace darkslam::geometry {
 struct TwoViewOptions {
   int ransac_iterations = 200;
   double sigma_px = 1.0;            // measurement noise (pixels, level 0)
-  double min_parallax_deg = 1.0;    // median parallax needed of the triangulated points
+  // At least min_triangulated good points need min_parallax_deg of parallax (ORB-SLAM2's rule:
+  // the 50th largest parallax). The median over all points asked for more than the map needs:
+  // a forward-moving camera sees mostly distant points, and their low parallax kept KITTI from
+  // initializing (docs/benchmarks.md, "One front end for every light level").
+  double min_parallax_deg = 1.0;
   int min_triangulated = 50;        // good points needed
   double min_good_fraction = 0.9;   // of the chosen model's inliers
   // Choose H when R_H exceeds this. The paper says 0.45; ORB-SLAM2's code uses 0.40, which
@@ -40,7 +44,7 @@ struct TwoViewResult {
   std::vector<Vec3> points_c1;   // per correspondence, in the first camera frame
   std::vector<bool> triangulated;  // per correspondence: passed every check
   int n_triangulated = 0;
-  double parallax_deg = 0.0;     // median parallax of the triangulated points
+  double parallax_deg = 0.0;     // parallax of the min_triangulated-th best triangulated point
 };
 
 // px1[i] <-> px2[i] are undistorted pixel coordinates; K the intrinsics.

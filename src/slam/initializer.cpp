@@ -2,12 +2,20 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "feature/matcher.h"
 
 namespace darkslam::slam {
 
 Initializer::Initializer(const SlamOptions& options, const geometry::PinholeCamera& camera)
     : options_(options), camera_(camera) {}
+
+int Initializer::points_needed(int reference_keypoints) const {
+  const int share = static_cast<int>(std::lround(kMatchShare * reference_keypoints));
+  return std::clamp(share, options_.two_view.min_triangulated, options_.two_view.min_matches);
+}
 
 InitializationResult Initializer::process(const Frame& frame) {
   InitializationResult r;
@@ -36,9 +44,9 @@ InitializationResult Initializer::process(const Frame& frame) {
   std::vector<int> matches12;
   const int n_matches = feature::match_for_initialization(*reference_->features, *frame.features, prev_matched_px_,
                                                           matches12, options_.init_search_window, 0.9f, true);
-  if (n_matches < options_.two_view.min_matches) {
-    r.status = fmt::format("too few matches with the reference ({} < {}); new reference", n_matches,
-                           options_.two_view.min_matches);
+  r.min_points = points_needed(static_cast<int>(reference_->size()));
+  if (n_matches < r.min_points) {
+    r.status = fmt::format("too few matches with the reference ({} < {}); new reference", n_matches, r.min_points);
     reference_ = frame;
     prev_matched_px_ = frame.features->undistorted_px;
     return r;
@@ -51,6 +59,7 @@ InitializationResult Initializer::process(const Frame& frame) {
     p2.push_back(frame.features->undistorted_px[static_cast<size_t>(matches12[i])]);
   }
   geometry::TwoViewOptions tv = options_.two_view;
+  tv.min_matches = r.min_points;
   tv.seed = options_.seed + attempt_++;
   r.two_view = geometry::reconstruct_two_view(p1, p2, camera_.K(), tv);
   if (!r.two_view.ok) {

@@ -21,6 +21,8 @@ struct InitializationResult {
   std::vector<int> matches12;     // reference keypoint -> current keypoint (-1: none)
   geometry::TwoViewResult two_view;  // per match of matches12, in match order
   std::vector<std::pair<int, int>> pairs;  // (reference keypoint, current keypoint) per two-view input
+  // Matches a pair needs, and map points the initial map must keep after its bundle adjustment.
+  int min_points = 0;
 };
 
 class Initializer {
@@ -29,6 +31,13 @@ class Initializer {
   // Feeds one frame (features from the initialization extractor).
   InitializationResult process(const Frame& frame);
   void reset() { reference_.reset(); }
+  // ORB-SLAM2 asks for 100 matches of its 2000 initialization keypoints (5%). A small image
+  // offers fewer keypoints (slider_depth, 240x180: about 480), and 100 of them is most of what
+  // survives the motion: the reference was replaced every other frame and parallax never grew.
+  // The same share is asked of every frame, between two-view's min_triangulated good points and
+  // DarkSLAM.init.minMatches.
+  static constexpr double kMatchShare = 0.05;
+  int points_needed(int reference_keypoints) const;
   bool has_reference() const { return reference_.has_value(); }
 
  private:

@@ -31,6 +31,8 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.init_min_map_points = s.integer_or("DarkSLAM.init.minMapPoints", o.init_min_map_points);
   o.two_view.min_parallax_deg = s.number_or("DarkSLAM.init.minParallaxDeg", o.two_view.min_parallax_deg);
   o.two_view.min_triangulated = s.integer_or("DarkSLAM.init.minTriangulated", o.two_view.min_triangulated);
+  o.two_view.min_matches = s.integer_or("DarkSLAM.init.minMatches", o.two_view.min_matches);
+  if (o.two_view.min_matches < 8) bad("DarkSLAM.init.minMatches must be at least 8 (the eight-point algorithm)");
   o.two_view.ransac_iterations = s.integer_or("DarkSLAM.init.ransacIterations", o.two_view.ransac_iterations);
   o.min_inliers_tracking = s.integer_or("DarkSLAM.tracking.minInliers", o.min_inliers_tracking);
   o.keyframe_ref_ratio = s.number_or("DarkSLAM.keyframe.refRatio", o.keyframe_ref_ratio);
@@ -61,10 +63,11 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 
 std::string SlamOptions::describe() const {
   return fmt::format(
-      "{}\ninit: {}x features, min parallax {} deg, min triangulated {}, window {} px, ref frame kept {} frames\n"
+      "{}\ninit: {}x features, at least {} matches, {} deg of parallax for {} points, min triangulated {}, {} map points after BA, window {} px, ref frame kept {} frames\n"
       "tracking: min inliers {}, keyframe ref ratio {}, {} Hz, {}; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
       "loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
-      extractor.describe(), init_features_factor, two_view.min_parallax_deg, two_view.min_triangulated,
+      extractor.describe(), init_features_factor, two_view.min_matches, two_view.min_parallax_deg,
+      two_view.min_triangulated, two_view.min_triangulated, init_min_map_points,
       init_search_window, init_max_frames, min_inliers_tracking, keyframe_ref_ratio, frame_rate_hz,
       pace_while_mapping && local_mapping_thread ? "frames at their timestamps' pace while mapping is busy"
                                                  : "frames as they come",

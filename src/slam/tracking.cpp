@@ -251,9 +251,11 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   for (size_t j = 0; j < points.size(); ++j) points[j]->set_position(pts[j].p_w);
   const double median_depth = kf0->median_depth();
   const int tracked = kf1->n_tracked_points(1);
-  if (median_depth <= 0 || tracked < options_.init_min_map_points) {
+  // As many points as the pair needed matches (Initializer::points_needed), at most DarkSLAM.init.minMapPoints.
+  const int min_points = std::min(options_.init_min_map_points, std::max(init.min_points, 1));
+  if (median_depth <= 0 || tracked < min_points) {
     why = fmt::format("after bundle adjustment median depth {:.3f}, {} points (need {})", median_depth, tracked,
-                      options_.init_min_map_points);
+                      min_points);
     return false;
   }
   const double s = 1.0 / median_depth;
