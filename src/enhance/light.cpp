@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/stats.h"
 
 namespace darkslam::enhance {
 
@@ -16,35 +17,6 @@ constexpr int kMaxAbs = 1024;     // |N * I| histogram size; larger values count
 constexpr double kMadToSigma = 1.0 / 0.6744897501960817;  // Gaussian: sigma = median|x| / 0.6745
 constexpr double kMinBinDn = 2.0;    // below: the noise is clipped at 0
 constexpr double kMaxBinDn = 240.0;  // above: clipped at 255
-
-// Median of a histogram of integer values, interpolated as if value k spread uniformly over
-// [k - 1/2, k + 1/2) (value 0 of |x| over [0, 1/2)): a continuous estimate from lattice data.
-double interpolated_median(const uint32_t* hist, int size, uint64_t count, bool folded) {
-  const double half = 0.5 * static_cast<double>(count);
-  uint64_t below = 0;
-  for (int k = 0; k < size; ++k) {
-    if (static_cast<double>(below + hist[k]) >= half && hist[k] > 0) {
-      const double lo = folded && k == 0 ? 0.0 : k - 0.5;
-      const double width = folded && k == 0 ? 0.5 : 1.0;
-      return lo + width * (half - static_cast<double>(below)) / hist[k];
-    }
-    below += hist[k];
-  }
-  return size - 1;
-}
-
-// The value below which a fraction q of a 256-bin histogram lies, interpolated as above.
-double interpolated_quantile(const std::array<uint64_t, 256>& hist, uint64_t count, double q) {
-  const double target = q * static_cast<double>(count);
-  uint64_t below = 0;
-  for (int k = 0; k < 256; ++k) {
-    if (static_cast<double>(below + hist[k]) >= target && hist[k] > 0) {
-      return std::max(0.0, k - 0.5 + (target - static_cast<double>(below)) / hist[k]);
-    }
-    below += hist[k];
-  }
-  return 255.0;
-}
 
 struct BinFit {
   double mean = 0, var = 0, weight = 0;
@@ -117,22 +89,20 @@ LightEstimate estimate_light(const cv::Mat& gray, int step) {
 
   LightEstimate e;
   e.mean_dn = static_cast<double>(sum) / static_cast<double>(n);
-  e.median_dn = interpolated_quantile(hist, n, 0.5);
-  e.white_dn = interpolated_quantile(hist, n, 0.995);
+  e.median_dn = histogram_quantile(hist.data(), hist.size(), 0.5, false);
+  e.white_dn = histogram_quantile(hist.data(), hist.size(), 0.995, false);
 
   // A bin needs enough pixels for its median to mean something; 0.2% of the samples, at least 30.
   const uint64_t min_count = std::max<uint64_t>(30, n / 500);
   std::vector<BinFit> fits;
   std::vector<uint32_t> pooled(kMaxAbs, 0);
-  uint64_t pooled_n = 0;
   for (int b = 0; b < kBins; ++b) {
     const uint32_t* h = &abs_hist[static_cast<size_t>(b) * kMaxAbs];
     for (int k = 0; k < kMaxAbs; ++k) pooled[k] += h[k];
-    pooled_n += bin_count[b];
     if (bin_count[b] < min_count) continue;
     const double mean = static_cast<double>(bin_sum[b]) / (9.0 * static_cast<double>(bin_count[b]));
     if (mean < kMinBinDn || mean > kMaxBinDn) continue;
-    const double sigma = interpolated_median(h, kMaxAbs, bin_count[b], true) * kMadToSigma / 6.0;
+    const double sigma = histogram_quantile(h, kMaxAbs, 0.5, true) * kMadToSigma / 6.0;
     const double var = std::max(sigma * sigma, 1e-6);
     // The variance of a variance estimate grows as var^2 / n.
     fits.push_back({mean, var, static_cast<double>(bin_count[b]) / (var * var)});
@@ -140,7 +110,7 @@ LightEstimate estimate_light(const cv::Mat& gray, int step) {
   e.noise_bins = static_cast<int>(fits.size());
   if (fits.empty()) {
     // Too dark (or too uniform) for bins: one variance over every pixel.
-    const double sigma = interpolated_median(pooled.data(), kMaxAbs, pooled_n, true) * kMadToSigma / 6.0;
+    const double sigma = histogram_quantile(pooled.data(), kMaxAbs, 0.5, true) * kMadToSigma / 6.0;
     e.noise.floor = sigma * sigma;
   } else {
     e.noise = fit_model(fits);

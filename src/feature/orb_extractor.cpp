@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
+#include "common/stats.h"
 #include "feature/orb_descriptor.h"
 #include "feature/quadtree.h"
 
@@ -39,7 +40,6 @@ double level_noise_sigma(const cv::Mat& gray, int step) {
   constexpr int kR = 3, kMax = 4 * 255 + 1;
   if (gray.rows <= 2 * kR || gray.cols <= 2 * kR) return 0.0;
   std::vector<uint32_t> hist(kMax, 0);
-  uint64_t n = 0;
   for (int y = kR; y < gray.rows - kR; y += step) {
     const uchar* up = gray.ptr<uchar>(y - kR);
     const uchar* mid = gray.ptr<uchar>(y);
@@ -47,22 +47,9 @@ double level_noise_sigma(const cv::Mat& gray, int step) {
     for (int x = kR; x < gray.cols - kR; x += step) {
       const int r = up[x] + down[x] + mid[x - kR] + mid[x + kR] - 4 * mid[x];
       ++hist[static_cast<size_t>(std::min(kMax - 1, std::abs(r)))];
-      ++n;
     }
   }
-  // Median of |r|, value k spread over [k - 1/2, k + 1/2) (0 over [0, 1/2)).
-  const double half = 0.5 * static_cast<double>(n);
-  uint64_t below = 0;
-  double median = kMax - 1;
-  for (int k = 0; k < kMax; ++k) {
-    if (hist[k] > 0 && static_cast<double>(below + hist[k]) >= half) {
-      const double lo = k == 0 ? 0.0 : k - 0.5, width = k == 0 ? 0.5 : 1.0;
-      median = lo + width * (half - static_cast<double>(below)) / hist[k];
-      break;
-    }
-    below += hist[k];
-  }
-  return median * 1.482602218505602 / std::sqrt(20.0);
+  return histogram_quantile(hist.data(), hist.size(), 0.5, true) * 1.482602218505602 / std::sqrt(20.0);
 }
 
 std::string to_string(DescriptorBackend backend) {

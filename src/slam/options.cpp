@@ -63,11 +63,11 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 
 std::string SlamOptions::describe() const {
   return fmt::format(
-      "{}\ninit: {}x features, at least {} matches, {} deg of parallax for {} points, min triangulated {}, {} map points after BA, window {} px, ref frame kept {} frames\n"
+      "{}\ninit: {}x features, matches for 5% of the reference's keypoints within [{}, {}], {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
       "tracking: min inliers {}, keyframe ref ratio {}, {} Hz, {}; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
       "loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
-      extractor.describe(), init_features_factor, two_view.min_matches, two_view.min_parallax_deg,
-      two_view.min_triangulated, two_view.min_triangulated, init_min_map_points,
+      extractor.describe(), init_features_factor, two_view.min_triangulated, two_view.min_matches,
+      two_view.min_parallax_deg, two_view.min_triangulated, init_min_map_points,
       init_search_window, init_max_frames, min_inliers_tracking, keyframe_ref_ratio, frame_rate_hz,
       pace_while_mapping && local_mapping_thread ? "frames at their timestamps' pace while mapping is busy"
                                                  : "frames as they come",

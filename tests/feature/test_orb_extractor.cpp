@@ -571,3 +571,31 @@ TEST(OrbExtractor, DefaultsFollowTheImageSizeUnlessASettingsFileSetsThem) {
   EXPECT_EQ(set.n_levels, 6);
   EXPECT_EQ(set.cell_size, 15);
 }
+
+TEST(OrbExtractor, NoiseAwareSettingsAreReadAndValidated) {
+  io::Settings settings;
+  settings.set("ORBextractor.noiseAware", "1");
+  settings.set("ORBextractor.noiseFactorIni", "5");
+  settings.set("ORBextractor.noiseFactorMin", "4");
+  const auto o = OrbExtractorOptions::from(settings);
+  EXPECT_TRUE(o.noise_aware);
+  EXPECT_DOUBLE_EQ(o.noise_ini_factor, 5.0);
+  EXPECT_DOUBLE_EQ(o.noise_min_factor, 4.0);
+  EXPECT_NE(o.describe().find("noise-aware (5 / 4 sigma)"), std::string::npos) << o.describe();
+
+  auto message = [](const io::Settings& s) {
+    try {
+      OrbExtractorOptions::from(s);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  io::Settings two;
+  two.set("ORBextractor.noiseAware", "2");
+  EXPECT_NE(message(two).find("ORBextractor.noiseAware 2 (expected 0 or 1)"), std::string::npos) << message(two);
+  io::Settings inverted;
+  inverted.set("ORBextractor.noiseFactorIni", "2");
+  inverted.set("ORBextractor.noiseFactorMin", "3");
+  EXPECT_NE(message(inverted).find("noise factors 2 / 3"), std::string::npos) << message(inverted);
+}

@@ -64,9 +64,10 @@ PipelineRun run_first_300(uint64_t seed) {
 // for every frame before, and tracks most frames after. The poses as tracked must be right
 // (ATE under 5 cm after Sim(3) alignment) in at least two of the three: a rotation-dominant
 // start can still yield a mirrored map (negative best scale), the open initialization issue's
-// "no run with a negative scale"; with ORB-SLAM2's fixed FAST thresholds the three online ATEs
-// are 4.95, 4.90 and 4.35 cm, with the noise-aware default seed 0 is mirrored and seeds 1 and 2
-// give 3.31 and 3.38 cm (docs/benchmarks.md, "One front end for every light level").
+// "no run with a negative scale". This test prints each seed's figure: with the noise-aware
+// default seed 0 is mirrored and seeds 1 and 2 give 3.31 and 3.38 cm; the same loop with
+// `options.extractor.noise_aware = false` (ORB-SLAM2's fixed thresholds, a local edit) gave
+// 4.95, 4.90 and 4.35 cm, the old single-seed test's 4.95 cm against its 5 cm bound.
 TEST(SlamPipeline, TumFr1RpyFirst300Frames) {
   DARKSLAM_REQUIRE_SHARED();
   int good = 0;
