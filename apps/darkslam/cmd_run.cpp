@@ -335,7 +335,8 @@ int run(const RunArgs& a) {
                     {"loop_detection", timing_json(ls.detect_ms)},
                     {"loop_correction", timing_json(ls.correct_ms)},
                     {"essential_graph", timing_json(ls.essential_graph_ms)},
-                    {"global_ba", timing_json(ls.global_ba_ms)}};
+                    {"global_ba", timing_json(ls.global_ba_ms)},
+                    {"map_merge", timing_json(ls.merge_ms)}};
   nlohmann::json loops = nlohmann::json::array();
   for (const auto& e : ls.loops) {
     loops.push_back({{"keyframe", e.keyframe_id},
@@ -347,8 +348,25 @@ int run(const RunArgs& a) {
                      {"scale", e.scale}});
   }
   j["loop_closures"] = ls.loops.size();
+  nlohmann::json merges = nlohmann::json::array();
+  for (const auto& e : ls.merges) {
+    merges.push_back({{"map", e.from_map},
+                      {"into_map", e.into_map},
+                      {"keyframe", e.keyframe_id},
+                      {"frame", e.frame_index},
+                      {"match_keyframe", e.match_keyframe_id},
+                      {"match_frame", e.match_frame_index},
+                      {"sim3_inliers", e.sim3_inliers},
+                      {"matches", e.matches},
+                      {"scale", e.scale},
+                      {"keyframes_moved", e.moved.keyframes},
+                      {"points_moved", e.moved.points},
+                      {"points_fused", e.fused}});
+  }
+  j["map_merges"] = ls.merges.size();
   j["loop_closing"] = {{"enabled", system->loop_closing_enabled()},
                        {"loops", loops},
+                       {"merges", merges},
                        {"global_ba_completed", ls.global_ba_completed},
                        {"global_ba_aborted", ls.global_ba_aborted}};
   const auto& fba = system->final_ba_stats();
@@ -382,9 +400,9 @@ int run(const RunArgs& a) {
   io::write_text_atomic(out_dir / "summary.json", j.dump(2) + "\n");
 
   const Summary total = summarize(t_total);
-  fmt::print("frames {}, tracked {} ({:.1f}%), maps {}, keyframes {}, map points {}, loops closed {}\n", n_frames,
-             n_tracked, 100.0 * static_cast<double>(n_tracked) / static_cast<double>(n_frames), system->n_maps(),
-             m.keyframes, m.points, ls.loops.size());
+  fmt::print("frames {}, tracked {} ({:.1f}%), maps {}, keyframes {}, map points {}, loops closed {}, maps merged {}\n",
+             n_frames, n_tracked, 100.0 * static_cast<double>(n_tracked) / static_cast<double>(n_frames),
+             system->n_maps(), m.keyframes, m.points, ls.loops.size(), ls.merges.size());
   if (!other_maps.empty()) {
     std::string others;
     for (const auto& o : other_maps) others += fmt::format(" trajectory_map{}.txt ({} frames)", o["map"].get<int>(), o["frames"].get<size_t>());

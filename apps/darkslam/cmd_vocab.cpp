@@ -118,6 +118,7 @@ int run_train(const TrainArgs& args) {
     io::DatasetOptions dopt;
     dopt.color = io::ColorMode::Gray;
     dopt.fps = 1.0;  // a plain folder needs a frame rate; timestamps play no part here
+    dopt.mixed_sizes = true;  // photos, not a sequence: landscape and portrait may mix
     Source s{spec, io::open_dataset(spec, dopt)};
     s.size = count_frames(*s.dataset);
     if (s.size == 0) fail("{}: no images", spec);

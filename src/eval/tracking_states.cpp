@@ -24,6 +24,7 @@ TrackingSummary summarize_states(const std::vector<io::FrameStateRecord>& record
         if (i > 0 && records[i - 1].state == io::TrackingState::Ok) ++s.losses;
         break;
       case io::TrackingState::NotInitialized: ++s.not_initialized; break;
+      case io::TrackingState::RotationOnly: ++s.rotation_only; break;
     }
     if (r.map_id >= 0) maps.insert(r.map_id);
   }
@@ -33,8 +34,9 @@ TrackingSummary summarize_states(const std::vector<io::FrameStateRecord>& record
 
 std::string format_tracking(const TrackingSummary& s) {
   auto pct = [&](size_t n) { return s.frames ? 100.0 * static_cast<double>(n) / static_cast<double>(s.frames) : 0.0; };
-  return fmt::format("tracking: {} frames, OK {:.1f}%, LOST {:.1f}%, NOT_INITIALIZED {:.1f}%; {}; {} lost, {} map{}\n",
+  return fmt::format("tracking: {} frames, OK {:.1f}%, LOST {:.1f}%, NOT_INITIALIZED {:.1f}%{}; {}; {} lost, {} map{}\n",
                      s.frames, pct(s.ok), pct(s.lost), pct(s.not_initialized),
+                     s.rotation_only ? fmt::format(", ROTATION_ONLY {:.1f}%", pct(s.rotation_only)) : "",
                      s.init_time_s ? fmt::format("initialized after {:.2f} s", *s.init_time_s) : "never initialized",
                      s.losses, s.maps, s.maps == 1 ? "" : "s");
 }
@@ -44,6 +46,7 @@ nlohmann::ordered_json to_json(const TrackingSummary& s) {
           {"ok", s.ok},
           {"lost", s.lost},
           {"not_initialized", s.not_initialized},
+          {"rotation_only", s.rotation_only},
           {"losses", s.losses},
           {"maps", s.maps},
           {"init_time_s", s.init_time_s ? nlohmann::ordered_json(*s.init_time_s) : nlohmann::ordered_json()}};

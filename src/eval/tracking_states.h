@@ -18,6 +18,7 @@ struct TrackingSummary {
   size_t ok = 0;
   size_t lost = 0;
   size_t not_initialized = 0;
+  size_t rotation_only = 0;           // before initialization, orientation known (io::TrackingState)
   size_t losses = 0;                  // OK -> LOST transitions
   size_t maps = 0;                    // distinct map ids
   std::optional<double> init_time_s;  // first OK frame minus first frame; none if never OK

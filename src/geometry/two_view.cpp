@@ -257,7 +257,27 @@ TwoViewResult reconstruct_two_view(const std::vector<Vec2>& px1, const std::vect
       if (s > best_f.score) best_f = {F, s, in};
     }
   };
-  tbb::parallel_invoke(run_h, run_f);
+  // The rotation-only model on the first two points of every set (two bearings fix a rotation).
+  std::vector<Vec3> b1(n), b2(n);
+  const Mat33 Kinv = K.inverse();
+  for (size_t i = 0; i < n; ++i) {
+    b1[i] = (Kinv * px1[i].homogeneous()).normalized();
+    b2[i] = (Kinv * px2[i].homogeneous()).normalized();
+  }
+  Scored best_r;  // M: the rotation itself
+  auto score_rotation = [&](const Mat33& R, std::vector<bool>& in) {
+    return score_homography(K * R * Kinv, px1, px2, o.sigma_px, in);
+  };
+  auto run_r = [&] {
+    std::vector<bool> in;
+    for (const auto& set : sets) {
+      const Mat33 R = rotation_from_bearings({b1[set[0]], b1[set[1]]}, {b2[set[0]], b2[set[1]]});
+      if (!R.allFinite()) continue;
+      const double s = score_rotation(R, in);
+      if (s > best_r.score) best_r = {R, s, in};
+    }
+  };
+  tbb::parallel_invoke(run_h, run_f, run_r);
   // Local optimization: re-fit each model on all of its inliers, kept when it scores better
   // (a minimal sample's model is noisy; the fit on hundreds of inliers is not).
   auto refit = [&](Scored& best, bool homography) {
@@ -275,7 +295,22 @@ TwoViewResult reconstruct_two_view(const std::vector<Vec2>& px1, const std::vect
       best = {M, s, in};
     }
   };
-  tbb::parallel_invoke([&] { refit(best_h, true); }, [&] { refit(best_f, false); });
+  auto refit_rotation = [&] {
+    for (int round = 0; round < 3; ++round) {
+      std::vector<Vec3> a, b;
+      for (size_t i = 0; i < n; ++i)
+        if (best_r.inliers.size() == n && best_r.inliers[i]) a.push_back(b1[i]), b.push_back(b2[i]);
+      if (a.size() < 2) return;
+      const Mat33 R = rotation_from_bearings(a, b);
+      std::vector<bool> in;
+      const double s = score_rotation(R, in);
+      if (!R.allFinite() || s <= best_r.score) return;
+      best_r = {R, s, in};
+    }
+  };
+  tbb::parallel_invoke([&] { refit(best_h, true); }, [&] { refit(best_f, false); }, refit_rotation);
+  res.R_c2_c1_rotation = best_r.M;
+  res.rotation_inliers = static_cast<int>(std::count(best_r.inliers.begin(), best_r.inliers.end(), true));
   if (best_h.score + best_f.score <= 0) {
     res.failure = "no geometric model fits the matches";
     return res;
@@ -286,12 +321,22 @@ TwoViewResult reconstruct_two_view(const std::vector<Vec2>& px1, const std::vect
   const auto hyps = res.model == TwoViewModel::Homography ? hypotheses_from_homography(chosen.M, K)
                                                           : hypotheses_from_fundamental(chosen.M, K);
   const char* model_name = res.model == TwoViewModel::Homography ? "homography" : "fundamental";
-  if (hyps.empty()) {
-    res.failure = fmt::format("{} (R_H {:.2f}) has no motion with a baseline (pure rotation?)", model_name,
-                              res.score_ratio_h);
-    return res;
-  }
   const int n_inliers = static_cast<int>(std::count(chosen.inliers.begin(), chosen.inliers.end(), true));
+  res.model_inliers = n_inliers;
+  // Every failure below: a pure rotation when the rotation explains as much as the model does.
+  auto fail = [&](std::string why) {
+    res.rotation_only = res.rotation_inliers >= o.min_good_fraction * n_inliers;
+    if (res.rotation_only) {
+      why = fmt::format("pure rotation ({:.1f} deg): a rotation explains {} of the {} inliers; {}",
+                        Eigen::AngleAxisd(res.R_c2_c1_rotation).angle() * 180.0 / M_PI, res.rotation_inliers,
+                        n_inliers, why);
+    }
+    res.failure = std::move(why);
+    return res;
+  };
+  if (hyps.empty()) {
+    return fail(fmt::format("{} (R_H {:.2f}) has no motion with a baseline", model_name, res.score_ratio_h));
+  }
   std::vector<CheckResult> checks;
   for (const auto& h : hyps) checks.push_back(check_motion(h, px1, px2, chosen.inliers, K, o.sigma_px, o.min_triangulated));
   size_t best = 0;
@@ -305,19 +350,25 @@ TwoViewResult reconstruct_two_view(const std::vector<Vec2>& px1, const std::vect
   const double ambiguity = res.model == TwoViewModel::Homography ? 0.75 : o.ambiguity_ratio;
   res.parallax_deg = c.parallax_deg;
   if (c.n_good < min_good) {
-    res.failure = fmt::format("{} (R_H {:.2f}): only {} of {} inliers triangulate well (need {})", model_name,
-                              res.score_ratio_h, c.n_good, n_inliers, min_good);
-    return res;
+    return fail(fmt::format("{} (R_H {:.2f}): only {} of {} inliers triangulate well (need {})", model_name,
+                            res.score_ratio_h, c.n_good, n_inliers, min_good));
   }
   if (second > ambiguity * c.n_good) {
-    res.failure = fmt::format("{} (R_H {:.2f}): ambiguous motion, two hypotheses explain {} and {} points",
-                              model_name, res.score_ratio_h, c.n_good, second);
-    return res;
+    std::vector<size_t> order(checks.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return checks[a].n_good > checks[b].n_good; });
+    for (size_t i : order) {
+      if (checks[i].n_good <= ambiguity * c.n_good) break;
+      res.ambiguous.push_back({SE3(hyps[i].R, hyps[i].t), checks[i].points, checks[i].good,
+                               static_cast<int>(std::count(checks[i].good.begin(), checks[i].good.end(), true)),
+                               checks[i].parallax_deg});
+    }
+    return fail(fmt::format("{} (R_H {:.2f}): ambiguous motion, two hypotheses explain {} and {} points",
+                            model_name, res.score_ratio_h, c.n_good, second));
   }
   if (c.parallax_deg < o.min_parallax_deg) {
-    res.failure = fmt::format("{} (R_H {:.2f}): too little parallax ({:.2f} deg < {:.2f} deg)", model_name,
-                              res.score_ratio_h, c.parallax_deg, o.min_parallax_deg);
-    return res;
+    return fail(fmt::format("{} (R_H {:.2f}): too little parallax ({:.2f} deg < {:.2f} deg)", model_name,
+                            res.score_ratio_h, c.parallax_deg, o.min_parallax_deg));
   }
   res.ok = true;
   res.T_c2_c1 = SE3(hyps[best].R, hyps[best].t);

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,15 @@ struct TwoViewOptions {
 
 enum class TwoViewModel { Homography, Fundamental };
 
+// One motion hypothesis with its triangulation (check_motion's output).
+struct MotionCandidate {
+  SE3 T_c2_c1;                     // |t| = 1
+  std::vector<Vec3> points_c1;     // per correspondence
+  std::vector<bool> good;          // per correspondence: in front, reprojects within 2 sigma, has parallax
+  int n_good = 0;
+  double parallax_deg = 0.0;
+};
+
 struct TwoViewResult {
   bool ok = false;
   std::string failure;           // why not, when !ok
@@ -45,7 +55,43 @@ struct TwoViewResult {
   std::vector<bool> triangulated;  // per correspondence: passed every check
   int n_triangulated = 0;
   double parallax_deg = 0.0;     // parallax of the min_triangulated-th best triangulated point
+  // When the failure is an ambiguity (two motions explain the matches about as well, the
+  // homography's two-fold decomposition on a plane): every hypothesis, best first, so that a
+  // third view can choose (resolve_with_third_view).
+  std::vector<MotionCandidate> ambiguous;
+  // The rotation-only model x2 ~ K R K^-1 x1 (the infinite homography), fitted on the same
+  // samples and scored with the homography's gates. rotation_only: the reconstruction failed
+  // and the rotation explains at least min_good_fraction of the chosen model's inliers, so at
+  // most the rest could show parallax above the noise: a pure rotation (no baseline yet).
+  bool rotation_only = false;
+  Mat33 R_c2_c1_rotation = Mat33::Identity();
+  int rotation_inliers = 0;
+  int model_inliers = 0;  // inliers of the chosen model (H or F)
 };
+
+// The rotation R minimizing sum |b2_i - R b1_i|^2 over unit bearings (Kabsch / Horn); needs
+// two non-parallel bearings.
+Mat33 rotation_from_bearings(const std::vector<Vec3>& b1, const std::vector<Vec3>& b2);
+
+// Chooses among ambiguous two-view candidates with a third view. px3[i]: where correspondence i
+// (of the two-view input) is seen in the third image, or nullopt. Each candidate's good points
+// (with planar: the homography's candidates, moved onto the plane fitted to them) are registered
+// to the third view by PnP (RANSAC, then refined on the inliers); the true motion's
+// structure explains the third view, the wrong one's does not unless the camera moved along the
+// same direction (then the ambiguity is real and stays). Chosen: the candidate with the most
+// registered points, when they are at least min_good_fraction of its points the third view sees
+// and the runner-up has fewer than 75% of them.
+struct ThirdViewResult {
+  bool ok = false;
+  std::string failure;
+  int best = -1;                    // index into the candidates
+  SE3 T_c3_c1;                      // the third camera in the best candidate's frame and scale
+  std::vector<int> inliers;         // per candidate: good points the third view reprojects within the gate
+  std::vector<bool> inlier;         // per correspondence, for the best candidate
+};
+ThirdViewResult resolve_with_third_view(const std::vector<MotionCandidate>& candidates,
+                                        const std::vector<std::optional<Vec2>>& px3, const Mat33& K,
+                                        bool planar, const TwoViewOptions& options = {});
 
 // px1[i] <-> px2[i] are undistorted pixel coordinates; K the intrinsics.
 TwoViewResult reconstruct_two_view(const std::vector<Vec2>& px1, const std::vector<Vec2>& px2, const Mat33& K,

@@ -49,7 +49,7 @@ cv::Mat Dataset::conform(cv::Mat image, const std::string& what) {
   }
   if (first_size_.empty()) {
     first_size_ = size;
-  } else if (size != first_size_) {
+  } else if (size != first_size_ && !options_.mixed_sizes) {
     throw Error(fmt::format("image {} is {}x{}, but the first frame of the sequence is {}x{}", what, size.width,
                             size.height, first_size_.width, first_size_.height));
   }

@@ -33,6 +33,9 @@ struct DatasetOptions {
   double fps = 0.0;             // folder: required; video: overrides container timestamps
   ColorMode color = ColorMode::AsIs;
   cv::Size expected_size;       // when non-empty, every frame must have this size
+  // A collection of photos rather than a sequence (vocabulary training): frames may differ in
+  // size (e.g. landscape and portrait photos in one folder).
+  bool mixed_sizes = false;
 };
 
 struct Frame {

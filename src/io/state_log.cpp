@@ -13,6 +13,7 @@ std::string to_string(TrackingState state) {
     case TrackingState::NotInitialized: return "NOT_INITIALIZED";
     case TrackingState::Ok: return "OK";
     case TrackingState::Lost: return "LOST";
+    case TrackingState::RotationOnly: return "ROTATION_ONLY";
   }
   return "?";
 }
@@ -21,7 +22,8 @@ TrackingState parse_tracking_state(const std::string& text) {
   if (text == "NOT_INITIALIZED") return TrackingState::NotInitialized;
   if (text == "OK") return TrackingState::Ok;
   if (text == "LOST") return TrackingState::Lost;
-  fail("unknown tracking state '{}' (expected NOT_INITIALIZED, OK or LOST)", text);
+  if (text == "ROTATION_ONLY") return TrackingState::RotationOnly;
+  fail("unknown tracking state '{}' (expected NOT_INITIALIZED, OK, LOST or ROTATION_ONLY)", text);
 }
 
 std::vector<FrameStateRecord> read_state_log(const std::filesystem::path& file) {

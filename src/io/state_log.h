@@ -1,5 +1,5 @@
 // Per-frame tracking state log ("states.txt"), the companion of a per-frame trajectory: it tells
-// scoring tools "no pose" (NOT_INITIALIZED, LOST) apart from "not processed" (no line).
+// scoring tools "no pose" (NOT_INITIALIZED, ROTATION_ONLY, LOST) apart from "not processed" (no line).
 // Format: "# timestamp state map_id", one line per processed frame.
 #pragma once
 
@@ -10,9 +10,11 @@
 
 namespace darkslam::io {
 
-enum class TrackingState { NotInitialized, Ok, Lost };
+// RotationOnly: not initialized, and the camera only rotated since the initialization's reference
+// frame (its rotation is known, its position is not: no pose in the trajectory).
+enum class TrackingState { NotInitialized, Ok, Lost, RotationOnly };
 
-std::string to_string(TrackingState state);  // NOT_INITIALIZED, OK, LOST
+std::string to_string(TrackingState state);  // NOT_INITIALIZED, OK, LOST, ROTATION_ONLY
 // Error for anything else.
 TrackingState parse_tracking_state(const std::string& text);
 

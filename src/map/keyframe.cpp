@@ -123,6 +123,12 @@ void KeyFrame::set_bad() {
   bad_ = true;
 }
 
+void KeyFrame::move_to_world(const Sim3& S_w_new) {
+  T_c_w_ = (Sim3(T_c_w_) * S_w_new).to_se3();
+  // Relative poses keep their rotation; lengths scale by 1 / S_w_new's scale.
+  T_c_parent_ = SE3(T_c_parent_.quat(), T_c_parent_.translation() / S_w_new.scale());
+}
+
 double KeyFrame::median_depth() const {
   std::vector<double> depths;
   for (const auto& p : points_) {

@@ -15,6 +15,7 @@
 #include "feature/frame_features.h"
 #include "feature/matcher.h"
 #include "place/bow.h"
+#include "common/sim3.h"
 #include "map/map_point.h"
 
 namespace darkslam::map {
@@ -71,6 +72,9 @@ class KeyFrame {
   // A removed keyframe's pose relative to its parent when it was removed (ORB-SLAM2's mTcp):
   // poses stored relative to it are recomposed through the spanning tree.
   const SE3& T_c_parent() const { return T_c_parent_; }
+  // Map merging: the pose and the removed keyframe's T_c_parent in another world of `scale`
+  // times this one's units (T_c_new = (Sim3(T_c_w) * S_w_new).to_se3()).
+  void move_to_world(const Sim3& S_w_new);
 
   // Bag of words of the descriptors and their feature vector (vocabulary node -> keypoint
   // indices), set once by tracking before the keyframe is handed to mapping; empty without a

@@ -1,5 +1,7 @@
 #include "map/map.h"
 
+#include <utility>
+
 namespace darkslam::map {
 
 void Map::add_keyframe(const KeyFramePtr& kf) {
@@ -15,6 +17,12 @@ void Map::erase_keyframe(const KeyFrame* kf) {
   keyframes_.erase(it);
 }
 void Map::erase_point(const MapPoint* p) { points_.erase(p->id()); }
+
+std::map<uint64_t, KeyFramePtr> Map::take_keyframes() {
+  if (database_) database_->clear();
+  return std::exchange(keyframes_, {});
+}
+std::unordered_map<uint64_t, MapPointPtr> Map::take_points() { return std::exchange(points_, {}); }
 
 KeyFramePtr Map::keyframe(uint64_t id) const {
   const auto it = keyframes_.find(id);

@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <utility>
 #include <unordered_map>
 #include <vector>
 
@@ -24,22 +25,51 @@ namespace darkslam::map {
 
 class Map {
  public:
+  // Keyframe and point ids, shared by the maps of one run so that ids stay unique when maps are
+  // merged (slam/map_merging.h).
+  struct IdCounters {
+    std::atomic<uint64_t> keyframe{0};
+    std::atomic<uint64_t> point{0};
+  };
   // n_words: the vocabulary's word count, 0 without a vocabulary (then there is no database).
-  explicit Map(int id, size_t n_words = 0)
-      : id_(id), database_(n_words > 0 ? std::make_unique<place::KeyframeDatabase>(n_words) : nullptr) {}
+  // ids: the run's counters (nullptr: this map's own).
+  explicit Map(int id, size_t n_words = 0, std::shared_ptr<IdCounters> ids = nullptr)
+      : id_(id),
+        database_(n_words > 0 ? std::make_unique<place::KeyframeDatabase>(n_words) : nullptr),
+        ids_(ids ? std::move(ids) : std::make_shared<IdCounters>()) {}
+  const std::shared_ptr<IdCounters>& id_counters() const { return ids_; }
   int id() const { return id_; }
   // Bag-of-words index of this map's keyframes (internally locked), or nullptr.
   place::KeyframeDatabase* database() const { return database_.get(); }
   std::mutex& mutex() const { return mutex_; }
 
-  uint64_t next_point_id() { return next_point_id_++; }
-  uint64_t next_keyframe_id() { return next_keyframe_id_++; }
+  uint64_t next_point_id() { return ids_->point++; }
+  uint64_t next_keyframe_id() { return ids_->keyframe++; }
   // The ids the next calls would hand out, without taking them; and setting them (a loaded map).
-  uint64_t peek_next_point_id() const { return next_point_id_.load(); }
-  uint64_t peek_next_keyframe_id() const { return next_keyframe_id_.load(); }
+  uint64_t peek_next_point_id() const { return ids_->point.load(); }
+  uint64_t peek_next_keyframe_id() const { return ids_->keyframe.load(); }
   void set_next_ids(uint64_t keyframe_id, uint64_t point_id) {
-    next_keyframe_id_ = keyframe_id;
-    next_point_id_ = point_id;
+    ids_->keyframe = keyframe_id;
+    ids_->point = point_id;
+  }
+
+  // Merging (slam/map_merging.h): the map this one's keyframes and points moved into, or
+  // nullptr. Set under both maps' mutexes; an absorbed map stays empty.
+  // merged_scale: lengths of this map times it are lengths of that one (poses kept relative to
+  // this map's keyframes, in this map's units, are rescaled with it).
+  std::shared_ptr<Map> merged_into() const { return merged_into_.lock(); }
+  double merged_scale() const { return merged_scale_; }
+  void set_merged_into(const std::shared_ptr<Map>& m, double scale) {
+    merged_into_ = m;
+    merged_scale_ = scale;
+  }
+  // Moves every keyframe (retired ones too) and point out (for merging), leaving the map empty.
+  // The caller holds the mutex.
+  std::map<uint64_t, KeyFramePtr> take_keyframes();
+  std::unordered_map<uint64_t, MapPointPtr> take_points();
+  std::vector<KeyFramePtr> take_retired_keyframes() { return std::exchange(retired_keyframes_, {}); }
+  void adopt_retired_keyframes(const std::vector<KeyFramePtr>& kfs) {
+    retired_keyframes_.insert(retired_keyframes_.end(), kfs.begin(), kfs.end());
   }
 
   // A keyframe with its bag of words set also enters the database; erasing takes it out.
@@ -65,8 +95,9 @@ class Map {
   int id_;
   std::unique_ptr<place::KeyframeDatabase> database_;
   mutable std::mutex mutex_;
-  std::atomic<uint64_t> next_point_id_{0};
-  std::atomic<uint64_t> next_keyframe_id_{0};
+  std::shared_ptr<IdCounters> ids_;
+  std::weak_ptr<Map> merged_into_;
+  double merged_scale_ = 1.0;
   std::map<uint64_t, KeyFramePtr> keyframes_;
   std::unordered_map<uint64_t, MapPointPtr> points_;
   std::vector<KeyFramePtr> retired_keyframes_;

@@ -8,6 +8,7 @@
 #include "slam/essential_graph.h"
 #include "slam/global_ba.h"
 #include "slam/map_search.h"
+#include "slam/place_recognition.h"
 
 namespace darkslam::slam {
 
@@ -111,6 +112,8 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
     stop_global_ba();  // of the previous map
     map_ = map;
     detector_.reset();
+    merge_streak_ = {};
+    seen_maps_.push_back(map);
   }
   Stopwatch clock;
   std::optional<LoopMatch> loop;
@@ -131,6 +134,7 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
       spdlog::debug("loop closing: keyframe {} (frame {}): {} consistent candidates, none verified: {}", kf->id(),
                     kf->frame_index(), n_candidates, why);
     }
+    if (try_merge(map, kf) && options_.global_ba_iterations > 0) start_global_ba(map);
     return;
   }
   LoopClosureEvent ev;
@@ -249,6 +253,61 @@ bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
                "{} edges, cost {:.3g} -> {:.3g} in {:.0f} ms",
                group.size(), fused, n_links, egs.nodes, egs.edges, egs.initial_cost, egs.final_cost, egs.solve_ms);
   return true;
+}
+
+bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf) {
+  if (!kf->has_bow()) return false;
+  for (const auto& weak : seen_maps_) {
+    const std::shared_ptr<map::Map> other = weak.lock();
+    // A map of 5 keyframes or fewer was given up by tracking as unreliable.
+    if (!other || other == map || other->merged_into() || !other->database() || other->n_keyframes() <= 5) continue;
+    Stopwatch clock;
+    std::optional<LoopMatch> match;
+    std::string why;
+    int confirmed = 0;
+    {
+      std::scoped_lock lock(map->mutex(), other->mutex());
+      if (kf->bad()) return false;
+      place::QueryOptions q;
+      q.min_common_words_ratio = 0.8;
+      // As loop detection: the lowest score among kf's covisible keyframes is what a real
+      // revisit must beat.
+      double min_score = 1.0;
+      for (map::KeyFrame* n : kf->covisibles_with_weight(1)) {
+        if (n->has_bow()) min_score = std::min(min_score, detector_.score(kf->bow(), n->bow()));
+      }
+      q.min_score = min_score;
+      const auto candidates = grouped_candidates(*other, kf->bow(), q);
+      if (!candidates.empty()) match = detector_.verify(kf, candidates, why);
+      if (match) confirmed = confirm_in_covisible(*match, camera_, kMergeCovisibleChecked, kMergeMinMatches);
+    }
+    if (!match) {
+      if (merge_streak_.map_id == other->id()) merge_streak_ = {};
+      continue;
+    }
+    merge_streak_.count = merge_streak_.map_id == other->id() ? merge_streak_.count + 1 : 1;
+    merge_streak_.map_id = other->id();
+    spdlog::debug("map merge: keyframe {} (frame {}) found in map {} at keyframe {} ({} Sim3 inliers, {} matches), "
+                  "confirmed by {} of its covisible keyframes, {} of {} consecutive",
+                  kf->id(), kf->frame_index(), other->id(), match->loop_keyframe->id(), match->sim3_inliers,
+                  match->matches, confirmed, merge_streak_.count, kMergeConsecutive);
+    if (confirmed < kMergeConfirmations && merge_streak_.count < kMergeConsecutive) return false;
+    MapMergeEvent ev;
+    {
+      stop_global_ba();
+      PauseMapping pause(mapping_);
+      std::scoped_lock lock(map->mutex(), other->mutex());
+      if (kf->bad() || match->loop_keyframe->bad()) return false;
+      ev = merge_maps(*other, map, *match, camera_);
+    }
+    merge_streak_ = {};
+    detector_.reset();
+    std::lock_guard slock(stats_mutex_);
+    stats_.merges.push_back(ev);
+    stats_.merge_ms.push_back(clock.elapsed_ms());
+    return true;
+  }
+  return false;
 }
 
 void LoopClosing::start_global_ba(const std::shared_ptr<map::Map>& map) {

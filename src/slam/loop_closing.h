@@ -11,6 +11,10 @@
 //
 // Tracking is not told: it keeps the last frame's pose relative to its reference keyframe, so
 // the correction reaches it through the keyframe.
+//
+// Every keyframe is also looked for in the earlier maps of the run (those tracking gave up when
+// it was lost); once found on consecutive keyframes, the earlier map is merged into the current
+// one (slam/map_merging.h) and a global bundle adjustment follows.
 #pragma once
 
 #include <atomic>
@@ -27,6 +31,7 @@
 #include "place/vocabulary.h"
 #include "slam/local_mapping.h"
 #include "slam/loop_detector.h"
+#include "slam/map_merging.h"
 #include "slam/options.h"
 
 namespace darkslam::slam {
@@ -49,6 +54,8 @@ struct LoopStats {
   std::vector<double> global_ba_ms;       // per completed global BA: solve and merge
   int global_ba_completed = 0;
   int global_ba_aborted = 0;
+  std::vector<MapMergeEvent> merges;       // earlier maps merged into the current one
+  std::vector<double> merge_ms;            // per merge: the whole merge, essential graph included
 };
 
 class LoopClosing {
@@ -74,6 +81,16 @@ class LoopClosing {
   void run();
   void process(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf);
   bool correct_loop(map::Map& map, const LoopMatch& loop);
+  // Place recognition of `kf` in the earlier maps this thread has seen; merges the first found
+  // when kMergeConfirmations of kf's kMergeCovisibleChecked best covisible keyframes confirm
+  // it (ORB-SLAM3), or on kMergeConsecutive consecutive keyframes (a young map has few
+  // covisible keyframes). The matches a confirmation needs are the loop verification's
+  // (LoopDetectorOptions::min_total_matches). True when a map was merged.
+  bool try_merge(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf);
+  static constexpr int kMergeConsecutive = 2;
+  static constexpr size_t kMergeCovisibleChecked = 3;
+  static constexpr int kMergeConfirmations = 2;
+  static constexpr int kMergeMinMatches = 40;
   void start_global_ba(const std::shared_ptr<map::Map>& map);
   void run_global_ba(const std::shared_ptr<map::Map>& map);
   void stop_global_ba();
@@ -83,6 +100,12 @@ class LoopClosing {
   LocalMapping& mapping_;
   LoopDetector detector_;  // this thread only
   std::shared_ptr<map::Map> map_;  // the map of the last keyframe (this thread only)
+  std::vector<std::weak_ptr<map::Map>> seen_maps_;  // every map a keyframe came from (this thread only)
+  struct MergeStreak {
+    int map_id = -1;
+    int count = 0;
+  };
+  MergeStreak merge_streak_;  // this thread only
 
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;

@@ -56,6 +56,8 @@ class LoopDetector {
   std::optional<LoopMatch> verify(const map::KeyFramePtr& kf, const std::vector<map::KeyFramePtr>& candidates,
                                   std::string& why) const;
 
+  // The vocabulary's L1 score of two bags of words.
+  double score(const place::BowVector& a, const place::BowVector& b) const { return vocabulary_->score(a, b); }
   // A loop was closed at this keyframe (detection pauses for keyframes_after_loop keyframes).
   void loop_closed_at(uint64_t keyframe_id);
   // Forget the consistency groups and the last loop (the map changed).

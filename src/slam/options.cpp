@@ -37,6 +37,10 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.min_inliers_tracking = s.integer_or("DarkSLAM.tracking.minInliers", o.min_inliers_tracking);
   o.keyframe_ref_ratio = s.number_or("DarkSLAM.keyframe.refRatio", o.keyframe_ref_ratio);
   o.lost_seconds_before_new_map = s.number_or("DarkSLAM.tracking.lostSecondsBeforeNewMap", o.lost_seconds_before_new_map);
+  if (!(o.lost_seconds_before_new_map >= 0)) bad("DarkSLAM.tracking.lostSecondsBeforeNewMap must be >= 0 seconds");
+  const int relocalize = s.integer_or("DarkSLAM.tracking.relocalize", 1);
+  if (relocalize != 0 && relocalize != 1) bad("DarkSLAM.tracking.relocalize must be 0 or 1");
+  o.relocalize = relocalize == 1;
   o.local_ba_iterations = s.integer_or("DarkSLAM.mapping.baIterations", o.local_ba_iterations);
   o.triangulation_min_parallax_deg = s.number_or("DarkSLAM.mapping.minParallaxDeg", o.triangulation_min_parallax_deg);
   if (!(o.triangulation_min_parallax_deg >= 0 && o.triangulation_min_parallax_deg < 90))

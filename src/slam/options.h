@@ -29,7 +29,13 @@ struct SlamOptions {
   int min_inliers_tracking = 30;     // local-map tracking succeeds with at least this many
   int min_inliers_motion = 10;       // motion-model / reference tracking before the local map
   double keyframe_ref_ratio = 0.9;   // new keyframe when tracking fewer than this of the ref's points
-  double lost_seconds_before_new_map = 5.0;  // a lost tracker relocalizes this long, then starts a new map
+  // A lost tracker relocalizes for this long (frames with keypoints to relocalize with, at
+  // frame_rate_hz), then starts a new map; an earlier map is merged back in when place
+  // recognition finds it again (slam/map_merging.h). ORB-SLAM3's atlas starts one at once.
+  double lost_seconds_before_new_map = 0.25;
+  // false: a lost tracker does not relocalize but starts a new map at once, and earlier maps
+  // come back only by merging (DarkSLAM.tracking.relocalize: 0; to study merging alone).
+  bool relocalize = true;
 
   int local_ba_iterations = 5;       // first pass (then 10 without outliers)
   int covisible_for_triangulation = 20;

@@ -121,23 +121,40 @@ void System::final_bundle_adjustment() {
   }
 }
 
+System::MapNow System::map_now(const std::shared_ptr<const map::Map>& tracked_in) {
+  MapNow now{tracked_in, 1.0};
+  while (auto next = now.map->merged_into()) {
+    now.scale *= now.map->merged_scale();
+    now.map = next;
+  }
+  return now;
+}
+
+bool System::counts(const TrackedFrame& f, int& map_id) const {
+  if (!f.reference || tracking_->discarded(f.map->id())) return false;
+  map_id = map_now(f.map).map->id();
+  return !tracking_->discarded(map_id);
+}
+
 int System::trajectory_map() const {
   std::map<int, size_t> frames;
+  int id = -1;
   for (const auto& f : tracked_) {
-    if (f.reference && !tracking_->discarded(f.map->id())) ++frames[f.map->id()];
+    if (counts(f, id)) ++frames[id];
   }
   int best = -1;
   size_t best_n = 0;
-  for (const auto& [id, n] : frames) {
-    if (n >= best_n) best = id, best_n = n;
+  for (const auto& [map_id, n] : frames) {
+    if (n >= best_n) best = map_id, best_n = n;
   }
   return best;
 }
 
 std::vector<int> System::maps_with_frames() const {
   std::set<int> ids;
+  int id = -1;
   for (const auto& f : tracked_) {
-    if (f.reference && !tracking_->discarded(f.map->id())) ids.insert(f.map->id());
+    if (counts(f, id)) ids.insert(id);
   }
   return {ids.begin(), ids.end()};
 }
@@ -147,8 +164,9 @@ io::Trajectory System::frame_trajectory(std::optional<int> map_id, bool refine) 
   const int id = map_id.value_or(trajectory_map());
   io::Trajectory t;
   t.reserve(tracked_.size());
+  int frame_map = -1;
   for (const auto& f : tracked_) {
-    if (!f.reference || f.map->id() != id || tracking_->discarded(id)) continue;
+    if (!counts(f, frame_map) || frame_map != id) continue;
     t.push_back({f.t_ns, final_pose(f, refine).inverse()});
   }
   return t;
@@ -158,15 +176,16 @@ SE3 System::final_pose(const TrackedFrame& f, bool refine) const {
   constexpr size_t kMinMatches = 30;  // as many as tracking needs (min_inliers_tracking's default)
   std::vector<optimize::PoseObservation> obs;
   SE3 T_c_w;
+  const MapNow now = map_now(f.map);
   {
-    std::lock_guard lock(f.map->mutex());
-    T_c_w = pose_from_reference(*f.reference, f.T_c_r);
+    std::lock_guard lock(now.map->mutex());
+    T_c_w = pose_from_reference(*f.reference, SE3(f.T_c_r.quat(), f.T_c_r.translation() * now.scale));
     if (!refine || f.matches.size() < kMinMatches) return T_c_w;
     const auto& inv_sigma2 = extractor_.levels().inv_sigma2;
     obs.reserve(f.matches.size());
     for (const FrameMatch& m : f.matches) {
-      const auto it = f.map->points().find(m.point_id);
-      if (it == f.map->points().end()) continue;  // culled, or fused into another point
+      const auto it = now.map->points().find(m.point_id);
+      if (it == now.map->points().end()) continue;  // culled, or fused into another point
       const map::MapPoint& p = *it->second;
       if (p.bad() || m.level >= inv_sigma2.size()) continue;
       obs.push_back({p.position(), Vec2(m.u, m.v), inv_sigma2[m.level]});

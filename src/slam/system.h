@@ -69,7 +69,7 @@ class System {
   size_t save_map(const std::filesystem::path& file);
 
   // Poses of different maps live in different frames (and scales), so every trajectory is one
-  // map's. The run's trajectory map is the map that tracked the most frames (the later one on a
+  // map's; a map merged into another (slam/map_merging.h) counts as that one, its frames with it. The run's trajectory map is the map that tracked the most frames (the later one on a
   // tie), leaving out maps given up as too small (Tracking::discarded). -1 before any frame
   // was tracked.
   int trajectory_map() const;
@@ -112,6 +112,14 @@ class System {
     std::shared_ptr<const map::Map> map;  // the map it was tracked in (for the matches' points)
     std::vector<FrameMatch> matches;      // empty unless refine_frame_poses
   };
+  // The map a frame's keyframes are in now (the map it was tracked in, or the one that map was
+  // merged into) and the factor from the first map's lengths to that one's.
+  struct MapNow {
+    std::shared_ptr<const map::Map> map;
+    double scale = 1.0;
+  };
+  static MapNow map_now(const std::shared_ptr<const map::Map>& tracked_in);
+  bool counts(const TrackedFrame& f, int& map_id) const;  // false for frames of a map given up
   // T_c_w recomposed from the reference keyframe, then (refine_frame_poses) optimized against the
   // matched points' final positions when enough of them remain.
   SE3 final_pose(const TrackedFrame& f, bool refine) const;

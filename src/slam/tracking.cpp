@@ -36,7 +36,9 @@ void Tracking::start_new_map(const std::string& why) {
   if (map_ && map_->n_keyframes() == 0) {
     // Nothing was built in the current map: reuse it rather than count an empty map.
   } else {
-    map_ = std::make_shared<map::Map>(id, vocabulary_ ? vocabulary_->n_words() : 0);
+    // Ids continue the run's counters (the first map's, a loaded map's): unique across maps.
+    map_ = std::make_shared<map::Map>(id, vocabulary_ ? vocabulary_->n_words() : 0,
+                                      maps_.empty() ? nullptr : maps_.front()->id_counters());
     maps_.push_back(map_);
   }
   mapping_.set_map(map_);
@@ -50,6 +52,30 @@ void Tracking::start_new_map(const std::string& why) {
   last_frame_ = Frame();
   lost_frames_ = 0;
   if (why != "start") spdlog::info("tracking: new map {} ({})", map_->id(), why);
+}
+
+bool Tracking::return_to_lost_map(Frame& frame, TrackOutcome& out) {
+  if (!lost_map_ || map_->n_keyframes() > 0 || !options_.relocalize) return false;
+  ensure_bow(frame);
+  RelocalizationResult reloc;
+  {
+    std::lock_guard lock(lost_map_->mutex());
+    reloc = relocalize(frame, *lost_map_, camera_, options_);
+  }
+  if (!reloc.ok) return false;
+  // The new map holds nothing yet: give it up and continue in the lost one.
+  if (!maps_.empty() && maps_.back() == map_) maps_.pop_back();
+  map_ = std::move(lost_map_);
+  lost_map_.reset();
+  mapping_.set_map(map_);
+  initializer_.reset();
+  state_ = io::TrackingState::Ok;
+  reference_kf_ = reloc.keyframe;
+  last_reloc_frame_ = frame.index;
+  velocity_.reset();
+  out.note = fmt::format("back in map {} before the new one initialized: {}", map_->id(), reloc.note);
+  spdlog::debug("frame {}: {}", frame.index, out.note);
+  return true;
 }
 
 void Tracking::adopt_map(std::shared_ptr<map::Map> m) {
@@ -73,7 +99,9 @@ TrackOutcome Tracking::track(Frame frame) {
       std::lock_guard lock(map_->mutex());
       // A young map of 5 keyframes or fewer is rather started again (ORB-SLAM2 resets); a
       // loaded map is relocalized in whatever its size.
-      if (map_->n_keyframes() > 5 || map_ == loaded_map_) reloc = relocalize(frame, *map_, camera_, options_);
+      if ((options_.relocalize && map_->n_keyframes() > 5) || map_ == loaded_map_) {
+        reloc = relocalize(frame, *map_, camera_, options_);
+      }
     }
     if (reloc.ok) {
       state_ = io::TrackingState::Ok;
@@ -83,13 +111,16 @@ TrackOutcome Tracking::track(Frame frame) {
       out.note = reloc.note;
       spdlog::debug("frame {}: {}", frame.index, reloc.note);
     } else {
-      ++lost_frames_;
+      // Only frames relocalization could use count (a blackout's black frames do not).
+      if (static_cast<int>(frame.size()) > options_.init_min_keypoints) ++lost_frames_;
       const double lost_s = lost_frames_ / options_.frame_rate_hz;
       const bool small_map = map_->n_keyframes() <= 5 && map_ != loaded_map_;
-      if (!localize_only_ && (small_map || lost_s > options_.lost_seconds_before_new_map)) {
+      const bool no_relocalization = !options_.relocalize && map_ != loaded_map_;
+      if (!localize_only_ && (small_map || no_relocalization || lost_s > options_.lost_seconds_before_new_map)) {
         if (small_map && map_->n_keyframes() > 0) discarded_maps_.insert(map_->id());
+        lost_map_ = small_map ? nullptr : map_;
         start_new_map(small_map ? "lost with a map of 5 keyframes or fewer"
-                                : fmt::format("no relocalization for {:.1f} s", lost_s));
+                                : fmt::format("no relocalization in {:.2f} s of usable frames", lost_s));
       } else {
         out.state = state_;
         out.map_id = map_->id();
@@ -98,8 +129,9 @@ TrackOutcome Tracking::track(Frame frame) {
       }
     }
   }
-  if (state_ == io::TrackingState::NotInitialized) {
+  if (state_ == io::TrackingState::NotInitialized && !return_to_lost_map(frame, out)) {
     initialize(frame, out);
+    if (state_ == io::TrackingState::Ok) lost_map_.reset();  // the new map holds
     out.map_id = map_->id();
     return out;
   }
@@ -185,7 +217,7 @@ void Tracking::remember_reference(Frame& frame, TrackOutcome& out) {
 
 bool Tracking::initialize(Frame& frame, TrackOutcome& out) {
   InitializationResult init = initializer_.process(frame);
-  out.state = io::TrackingState::NotInitialized;
+  out.state = init.rotation_only ? io::TrackingState::RotationOnly : io::TrackingState::NotInitialized;
   out.note = init.status;
   if (!init.ok) return false;
   std::string why;

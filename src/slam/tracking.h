@@ -92,6 +92,10 @@ class Tracking {
   void insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs, int64_t t_ns);
 
   void start_new_map(const std::string& why);
+  // While a new map started after a loss has not initialized, every frame is also relocalized
+  // in the map that was lost (lost_map_); on success tracking goes back to it and the empty new
+  // map is dropped. True when it went back (the frame is then tracked as relocalized).
+  bool return_to_lost_map(Frame& frame, TrackOutcome& out);
   // Before tracking a frame: the last frame's pose from its reference keyframe (which loop
   // closing or bundle adjustment may have moved), its fused points by their replacements.
   // The caller holds the map mutex.
@@ -114,6 +118,7 @@ class Tracking {
   std::set<int> discarded_maps_;
   std::shared_ptr<map::Map> loaded_map_;  // adopt_map()'s, if any
   std::shared_ptr<map::Map> map_;
+  std::shared_ptr<map::Map> lost_map_;  // the map given up for map_ while map_ is still empty
   Frame last_frame_;
   SE3 last_T_c_r_;  // the last frame relative to last_frame_.reference_keyframe
   std::optional<SE3> velocity_;  // T_cur_last of the last two tracked frames

@@ -38,7 +38,9 @@ PipelineRun run_first_300(uint64_t seed) {
     if (f->index >= 300) break;
     const auto r = system.process(f->image, f->t_ns, f->index);
     ++run.frames;
-    if (r.outcome.state == io::TrackingState::NotInitialized && !r.outcome.note.empty()) ++run.not_initialized_with_reason;
+    const bool before_init = r.outcome.state == io::TrackingState::NotInitialized ||
+                             r.outcome.state == io::TrackingState::RotationOnly;
+    if (!run.first_ok && before_init && !r.outcome.note.empty()) ++run.not_initialized_with_reason;
     if (r.T_w_c) {
       estimate.push_back({f->t_ns, *r.T_w_c});  // the pose as tracked, before any later correction
       if (!run.first_ok) run.first_ok = f->index;

@@ -67,18 +67,19 @@ TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
 
 // A run that starts a second map writes each map's frames to its own file (maps do not share a
 // frame): trajectory.txt holds the map that tracked the most frames, trajectory_map<id>.txt the
-// other, and every line is an OK frame of that map in the state log.
+// other, and every line is an OK frame of that map in the state log. (Without relocalization
+// and without loop closing, which would merge the maps, the blackout leaves two maps.)
 TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
   DARKSLAM_REQUIRE_SHARED();
   test::TempDir dir;
   const fs::path config = dir / "settings.yaml";
   {
     std::ofstream out(config);
-    out << io::read_file(fs::path(tum()) / "camera.yaml") << "\nDarkSLAM.tracking.lostSecondsBeforeNewMap: 0.5\n";
+    out << io::read_file(fs::path(tum()) / "camera.yaml") << "\nDarkSLAM.tracking.relocalize: 0\n";
   }
   const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + config.string() + " --out " +
                                    (dir / "out").string() +
-                                   " --max-frames 200 --blackout 2:2 --no-mapping-thread --seed 1 -q");
+                                   " --max-frames 200 --blackout 2:2 --no-mapping-thread --no-loop-closing --seed 1 -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto states = io::read_state_log(dir / "out" / "states.txt");
   const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
@@ -102,6 +103,46 @@ TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
   EXPECT_EQ(stamps(io::read_trajectory(other, io::TrajectoryFormat::Tum)), ok_by_map[other_map]);
   EXPECT_TRUE(fs::exists(dir / "out" / ("keyframes_map" + std::to_string(other_map) + ".txt")));
   EXPECT_NE(r.output.find("trajectory.txt holds map " + std::to_string(main_map)), std::string::npos) << r.output;
+}
+
+// Issue 19: a map started after a loss is merged with the earlier map once place recognition
+// finds it (relocalization off, so only the merge can bring the earlier map back): one
+// trajectory file then holds the frames of both, in one frame and scale.
+TEST(RunCli, AMapStartedAfterALossIsMergedWithTheEarlierOne) {
+  DARKSLAM_REQUIRE_SHARED();
+  test::TempDir dir;
+  const fs::path config = dir / "settings.yaml";
+  {
+    std::ofstream out(config);
+    out << io::read_file(fs::path(tum()) / "camera.yaml") << "\nDarkSLAM.tracking.relocalize: 0\n";
+  }
+  const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + config.string() + " --out " +
+                                   (dir / "out").string() +
+                                   " --max-frames 260 --blackout 2:2 --no-mapping-thread --seed 1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+  ASSERT_GE(j["maps"].get<int>(), 2) << r.output;
+  ASSERT_GE(j["map_merges"].get<int>(), 1) << r.output;
+  const auto& merge = j["loop_closing"]["merges"][0];
+  EXPECT_EQ(merge["map"].get<int>(), 0) << merge.dump();
+  EXPECT_GT(merge["keyframes_moved"].get<int>(), 5) << merge.dump();
+  const auto states = io::read_state_log(dir / "out" / "states.txt");
+  std::map<int, size_t> ok_by_map;
+  for (const auto& s : states) {
+    if (s.state == io::TrackingState::Ok) ++ok_by_map[s.map_id];
+  }
+  ASSERT_GE(ok_by_map.size(), 2u) << r.output;
+  // Every OK frame of the merged maps is in trajectory.txt.
+  const auto t = io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum);
+  EXPECT_EQ(t.size(), ok_by_map[0] + ok_by_map[1]) << r.output;
+  EXPECT_TRUE(j["other_map_trajectories"].empty()) << j.dump();
+  // And they agree with the ground truth in one Sim(3).
+  const auto e = test::run_command(exe() + " eval --gt " + tum() + "/groundtruth.txt --est " +
+                                   (dir / "out" / "trajectory.txt").string() + " --rot-from orientations --json " +
+                                   (dir / "eval.json").string());
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const auto ev = nlohmann::json::parse(io::read_file(dir / "eval.json"));
+  EXPECT_LT(ev["ate"]["rmse"].get<double>(), 0.05) << e.output;
 }
 
 // A camera looking ahead along the room's rectangle turns 90 degrees at each corner; the points
