@@ -128,5 +128,10 @@ TEST(VocabularyFile, ShippedVocabularyLoads) {
   EXPECT_EQ(v.depth(), 5);
   EXPECT_EQ(v.weighting(), Weighting::TfIdf);
   EXPECT_GT(v.n_words(), 50000u);
-  EXPECT_NE(v.training().description.find("tum_fr1_rpy"), std::string::npos) << v.training().description;
+  // Trained on ../shared/images/train (issue 19: never on a sequence it is evaluated on).
+  const std::string& d = v.training().description;
+  EXPECT_NE(d.find("pd_cc0_day"), std::string::npos) << d;
+  EXPECT_NE(d.find("tum_fr3_office"), std::string::npos) << d;
+  EXPECT_EQ(d.find("tum_fr1_rpy"), std::string::npos) << d;
+  EXPECT_EQ(d.find("sice"), std::string::npos) << d << " (SICE is CC BY-NC)";
 }

@@ -107,7 +107,8 @@ TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
 
 // Issue 19: a map started after a loss is merged with the earlier map once place recognition
 // finds it (relocalization off, so only the merge can bring the earlier map back): one
-// trajectory file then holds the frames of both, in one frame and scale.
+// trajectory file then holds the frames of both, in one frame and scale. (With the shipped
+// vocabulary the second map, started at frame 139, finds the first at frame 359.)
 TEST(RunCli, AMapStartedAfterALossIsMergedWithTheEarlierOne) {
   DARKSLAM_REQUIRE_SHARED();
   test::TempDir dir;
@@ -118,7 +119,7 @@ TEST(RunCli, AMapStartedAfterALossIsMergedWithTheEarlierOne) {
   }
   const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + config.string() + " --out " +
                                    (dir / "out").string() +
-                                   " --max-frames 260 --blackout 2:2 --no-mapping-thread --seed 1 -q");
+                                   " --max-frames 420 --blackout 2:2 --no-mapping-thread --seed 1 -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
   ASSERT_GE(j["maps"].get<int>(), 2) << r.output;
@@ -229,6 +230,12 @@ TEST(RunCli, BadInputIsAClearError) {
   EXPECT_NE(r.output.find("parallax.yaml: DarkSLAM.mapping.minParallaxDeg must be within [0, 90) degrees"),
             std::string::npos)
       << r.output;
+  test::write_file(dir / "reloc.yaml",
+                   io::read_file(fs::path(tum()) / "camera.yaml") + "\nDarkSLAM.tracking.relocalize: 2\n");
+  r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "reloc.yaml").string() +
+                        " --out " + (dir / "o").string() + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("reloc.yaml: DarkSLAM.tracking.relocalize must be 0 or 1"), std::string::npos) << r.output;
   test::write_file(dir / "fba.yaml",
                    io::read_file(fs::path(tum()) / "camera.yaml") + "\nDarkSLAM.finalBundleAdjustment: -5\n");
   r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "fba.yaml").string() + " --out " +
