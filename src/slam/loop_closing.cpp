@@ -207,21 +207,7 @@ bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
 
   // 2. Duplicates: the verified matches first, then the loop side's points projected into
   //    every group keyframe; the loop side's point survives (it anchors the older map).
-  for (size_t i = 0; i < kf->size(); ++i) {
-    const map::MapPointPtr& loop_point = loop.matched[i];
-    if (!loop_point || loop_point->bad()) continue;
-    const map::MapPointPtr current = kf->point(i);
-    if (current && !current->bad()) {
-      if (current != loop_point) {
-        current->replace_with(loop_point);
-        map.erase_point(current.get());
-      }
-    } else if (!loop_point->is_in(kf)) {
-      loop_point->add_observation(kf, i);
-      kf->set_point(i, loop_point);
-      loop_point->update_descriptor();
-    }
-  }
+  adopt_matched_points(map, *kf, loop.matched);
   int fused = 0;
   for (map::KeyFrame* k : group) fused += fuse_points(map, *k, loop.loop_points, camera_, 4.0, FuseKeep::Projected);
 

@@ -97,21 +97,7 @@ MapMergeEvent merge_maps(map::Map& from, const std::shared_ptr<map::Map>& into, 
 
   // The seam: the verified matches first, then from's points projected into kf's covisible
   // group; the earlier map's point survives, as in a loop correction.
-  for (size_t i = 0; i < kf->size(); ++i) {
-    const map::MapPointPtr& old_point = match.matched[i];
-    if (!old_point || old_point->bad()) continue;
-    const map::MapPointPtr current = kf->point(i);
-    if (current && !current->bad()) {
-      if (current != old_point) {
-        current->replace_with(old_point);
-        into->erase_point(current.get());
-      }
-    } else if (!old_point->is_in(kf)) {
-      old_point->add_observation(kf, i);
-      kf->set_point(i, old_point);
-      old_point->update_descriptor();
-    }
-  }
+  adopt_matched_points(*into, *kf, match.matched);
   std::vector<map::KeyFrame*> group = kf->covisibles_with_weight(1);
   group.insert(group.begin(), kf);
   for (map::KeyFrame* k : group) ev.fused += fuse_points(*into, *k, match.loop_points, camera, 4.0, FuseKeep::Projected);

@@ -64,4 +64,22 @@ int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPoin
   return fused;
 }
 
+void adopt_matched_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& matched) {
+  for (size_t i = 0; i < kf.size() && i < matched.size(); ++i) {
+    const map::MapPointPtr& other = matched[i];
+    if (!other || other->bad()) continue;
+    const map::MapPointPtr current = kf.point(i);
+    if (current && !current->bad()) {
+      if (current != other) {
+        current->replace_with(other);
+        map.erase_point(current.get());
+      }
+    } else if (!other->is_in(&kf)) {
+      other->add_observation(&kf, i);
+      kf.set_point(i, other);
+      other->update_descriptor();
+    }
+  }
+}
+
 }  // namespace darkslam::slam

@@ -41,4 +41,9 @@ enum class FuseKeep { BetterObserved, Projected };
 int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
                 const geometry::PinholeCamera& camera, double radius = 3.0, FuseKeep keep = FuseKeep::BetterObserved);
 
+// Loop closing and map merging: keypoint i of `kf` takes matched[i], the other side's point,
+// where there is one. A point kf already had there is replaced by it (and leaves the map); an
+// empty keypoint gains it as an observation. The other side's point survives.
+void adopt_matched_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& matched);
+
 }  // namespace darkslam::slam

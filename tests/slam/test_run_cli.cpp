@@ -17,6 +17,11 @@ using namespace darkslam;
 namespace {
 std::string exe() { return test::darkslam_exe().string(); }
 std::string tum() { return (test::shared_dir() / "data" / "tum_fr1_rpy").string(); }
+// fr1_rpy's camera.yaml with `extra` settings lines appended, written to `file`.
+fs::path tum_settings_with(const fs::path& file, const std::string& extra) {
+  test::write_file(file, io::read_file(fs::path(tum()) / "camera.yaml") + "\n" + extra + "\n");
+  return file;
+}
 }  // namespace
 
 TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
@@ -72,11 +77,7 @@ TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
 TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
   DARKSLAM_REQUIRE_SHARED();
   test::TempDir dir;
-  const fs::path config = dir / "settings.yaml";
-  {
-    std::ofstream out(config);
-    out << io::read_file(fs::path(tum()) / "camera.yaml") << "\nDarkSLAM.tracking.relocalize: 0\n";
-  }
+  const fs::path config = tum_settings_with(dir / "settings.yaml", "DarkSLAM.tracking.relocalize: 0");
   const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + config.string() + " --out " +
                                    (dir / "out").string() +
                                    " --max-frames 200 --blackout 2:2 --no-mapping-thread --no-loop-closing --seed 1 -q");
@@ -112,11 +113,7 @@ TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
 TEST(RunCli, AMapStartedAfterALossIsMergedWithTheEarlierOne) {
   DARKSLAM_REQUIRE_SHARED();
   test::TempDir dir;
-  const fs::path config = dir / "settings.yaml";
-  {
-    std::ofstream out(config);
-    out << io::read_file(fs::path(tum()) / "camera.yaml") << "\nDarkSLAM.tracking.relocalize: 0\n";
-  }
+  const fs::path config = tum_settings_with(dir / "settings.yaml", "DarkSLAM.tracking.relocalize: 0");
   const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + config.string() + " --out " +
                                    (dir / "out").string() +
                                    " --max-frames 420 --blackout 2:2 --no-mapping-thread --seed 1 -q");
