@@ -13,6 +13,7 @@
 
 #include "command.h"
 #include "common/error.h"
+#include "common/lookahead.h"
 #include "common/progress.h"
 #include "common/stats.h"
 #include "common/timer.h"
@@ -43,6 +44,7 @@ struct RunArgs {
   size_t max_frames = 0;
   bool no_thread = false;
   bool no_loop_closing = false;
+  bool lookahead = false;
   bool quiet = false;
   size_t start_frame = 0;
   std::string save_map;
@@ -103,6 +105,18 @@ nlohmann::json blackout_recovery(const Blackout& b, const std::vector<io::FrameS
   j["same_map"] = map_before && map_after && *map_before == *map_after;
   return j;
 }
+
+// A frame read, enhanced and (once the system exists) extracted, ready to be tracked.
+struct PreparedFrame {
+  size_t index = 0;
+  int64_t t_ns = 0;
+  double due_s = 0;      // seconds after the first frame (its arrival with --realtime)
+  double arrival_s = 0;  // wall clock (run start = 0) when it became available
+  cv::Mat gray;          // enhanced
+  enhance::FrameLight light;
+  double enhance_ms = 0;
+  slam::ExtractedFrame extracted;  // empty until the system exists
+};
 
 // What the front end saw and did on one frame (diagnostics.txt), so that a failed frame can
 // be explained: its light, the gain and curve applied, the keypoints found, the inliers tracked.
@@ -203,78 +217,118 @@ int run(const RunArgs& a) {
   const size_t available = dataset->size() > a.start_frame ? dataset->size() - a.start_frame : 0;
   Progress progress("run", a.max_frames ? std::min(a.max_frames, available) : available, !a.quiet);
   Stopwatch wall;
-  enhance::EnhanceOutput enhanced;
+  std::vector<double> t_latency;
 
-  while (auto frame = dataset->next()) {
-    if (a.max_frames && frame->index >= a.start_frame + a.max_frames) break;
+  // Reads the next frame to run on (nullopt at the end), blacks it out if asked, enhances it and,
+  // once the system exists, extracts its features for the extractor given. In the look-ahead
+  // this runs on the worker thread while the previous frame is tracked: it touches only the
+  // dataset, the enhancer, the blackout count and the extractors.
+  auto prepare = [&](std::optional<bool> extract_for_init) -> std::optional<PreparedFrame> {
+    const double arrival_s = wall.elapsed_s();
+    auto frame = dataset->next();
+    if (!frame || (a.max_frames && frame->index >= a.start_frame + a.max_frames)) return std::nullopt;
     if (!first_t_ns) first_t_ns = frame->t_ns;
-    if (a.realtime) {
-      // Frames arrive at their timestamps; one that is already older than the next frame's
-      // arrival when the tracker becomes free is dropped, as a robot's camera driver would.
-      const double due_s = static_cast<double>(frame->t_ns - *first_t_ns) * 1e-9;
-      const double now_s = wall.elapsed_s();
-      if (now_s < due_s) std::this_thread::sleep_for(std::chrono::duration<double>(due_s - now_s));
-      const double period_s = 1.0 / (options.frame_rate_hz > 0 ? options.frame_rate_hz : 30.0);
-      if (wall.elapsed_s() > due_s + period_s) {
-        ++n_dropped;
-        continue;
-      }
+    PreparedFrame p;
+    p.index = frame->index;
+    p.t_ns = frame->t_ns;
+    p.due_s = static_cast<double>(frame->t_ns - *first_t_ns) * 1e-9;
+    if (a.realtime && wall.elapsed_s() < p.due_s) {
+      // Frames arrive at their timestamps.
+      std::this_thread::sleep_for(std::chrono::duration<double>(p.due_s - wall.elapsed_s()));
     }
-    const double rel_s = static_cast<double>(frame->t_ns - *first_t_ns) * 1e-9;
-    if (std::any_of(blackouts.begin(), blackouts.end(), [&](const Blackout& b) { return rel_s >= b.start_s && rel_s < b.end_s; })) {
+    p.arrival_s = a.realtime ? std::max(arrival_s, p.due_s) : arrival_s;
+    if (std::any_of(blackouts.begin(), blackouts.end(), [&](const Blackout& b) { return p.due_s >= b.start_s && p.due_s < b.end_s; })) {
       frame->image = cv::Mat::zeros(frame->image.size(), frame->image.type());
       ++n_blacked_out;
     }
-    Stopwatch total;
-    enhanced.light = {};
+    Stopwatch clock;
+    enhance::EnhanceOutput enhanced;
     enhancer->apply_at(frame->image, frame->t_ns, enhanced);
-    const double enhance_ms = total.elapsed_ms();
-    if (!system) {
-      if (cam->width == 0 || cam->height == 0) cam->width = enhanced.gray.cols, cam->height = enhanced.gray.rows;
-      if (cam->width != enhanced.gray.cols || cam->height != enhanced.gray.rows) {
-        fail("images are {}x{} but the camera is {}x{} (Camera.width/height)", enhanced.gray.cols, enhanced.gray.rows,
-             cam->width, cam->height);
-      }
-      camera = geometry::PinholeCamera(*cam);
-      options.extractor.fit_to_image(enhanced.gray.size(), settings);
-      spdlog::info("{}", io::describe(*cam));
-      spdlog::info("{}", options.describe());
-      system = std::make_unique<slam::System>(camera, options);
-      if (!a.load_map.empty()) {
-        Stopwatch load_clock;
-        loaded = system->load_map(a.load_map, a.localize_only);
-        load_ms = load_clock.elapsed_ms();
-        spdlog::info("loaded map {}: {} keyframes, {} points, {} bytes in {:.0f} ms{}", a.load_map,
-                     loaded->keyframes, loaded->points, loaded->bytes, load_ms,
-                     a.localize_only ? " (localization only)" : "");
-      }
+    p.enhance_ms = clock.elapsed_ms();
+    p.gray = enhanced.gray;
+    p.light = std::isnan(enhanced.light.exposure_dn) ? measure_light(frame->image) : enhanced.light;
+    if (extract_for_init) p.extracted = system->extract(p.gray, p.index, *extract_for_init);
+    return p;
+  };
+
+  auto first = prepare(std::nullopt);
+  if (!first) fail("dataset {} has no frames to run on", a.dataset);
+  {
+    const cv::Mat& gray = first->gray;
+    if (cam->width == 0 || cam->height == 0) cam->width = gray.cols, cam->height = gray.rows;
+    if (cam->width != gray.cols || cam->height != gray.rows) {
+      fail("images are {}x{} but the camera is {}x{} (Camera.width/height)", gray.cols, gray.rows, cam->width,
+           cam->height);
     }
-    const slam::FrameResult r = system->process(enhanced.gray, frame->t_ns, frame->index);
-    t_enhance.push_back(enhance_ms);
-    t_extract.push_back(r.extract_ms);
+    camera = geometry::PinholeCamera(*cam);
+    options.extractor.fit_to_image(gray.size(), settings);
+    // With the look-ahead, extraction has a thread of its own beside tracking: its levels run one
+    // after the other there rather than competing for the cores with tracking and mapping.
+    if (a.lookahead) options.extractor.parallel = false;
+    spdlog::info("{}", io::describe(*cam));
+    spdlog::info("{}", options.describe());
+    system = std::make_unique<slam::System>(camera, options);
+    if (!a.load_map.empty()) {
+      Stopwatch load_clock;
+      loaded = system->load_map(a.load_map, a.localize_only);
+      load_ms = load_clock.elapsed_ms();
+      spdlog::info("loaded map {}: {} keyframes, {} points, {} bytes in {:.0f} ms{}", a.load_map, loaded->keyframes,
+                   loaded->points, loaded->bytes, load_ms, a.localize_only ? " (localization only)" : "");
+    }
+  }
+  // The look-ahead: frame k+1 is read, enhanced and extracted (for the extractor that tracking
+  // needs now) while frame k is tracked; when frame k changed what the next frame needs (the
+  // tracker initialized or lost its map), frame k+1 is extracted again before it is tracked, so
+  // the results are those of running the stages one after the other.
+  std::optional<Lookahead<std::optional<PreparedFrame>>> lookahead;
+  if (a.lookahead) lookahead.emplace();
+  const double period_s = 1.0 / (options.frame_rate_hz > 0 ? options.frame_rate_hz : 30.0);
+  std::optional<PreparedFrame> current = std::move(first);
+  size_t n_extracted_again = 0;  // look-ahead extractions for the extractor the frame turned out not to need
+  while (current) {
+    PreparedFrame& f = *current;
+    if (a.realtime && wall.elapsed_s() > f.due_s + period_s) {
+      // Already older than the next frame's arrival when the tracker became free: dropped, as a
+      // robot's camera driver would.
+      ++n_dropped;
+      current = lookahead ? (lookahead->start([&] { return prepare(system->initializing()); }), lookahead->get())
+                          : prepare(system->initializing());
+      continue;
+    }
+    const bool for_init = system->initializing();
+    if (!f.extracted.features || f.extracted.for_initialization != for_init) {
+      n_extracted_again += f.extracted.features != nullptr;
+      f.extracted = system->extract(f.gray, f.index, for_init);
+    }
+    if (lookahead) lookahead->start([&prepare, for_init] { return prepare(for_init); });
+    const double extract_ms = f.extracted.extract_ms;
+    const slam::FrameResult r = system->process(f.gray, f.t_ns, f.index, std::move(f.extracted));
+    t_latency.push_back(1000.0 * (wall.elapsed_s() - f.arrival_s) - r.pace_ms - (n_frames == 0 ? load_ms : 0.0));
+    t_enhance.push_back(f.enhance_ms);
+    t_extract.push_back(extract_ms);
     t_track.push_back(r.track_ms);
     t_pace.push_back(r.pace_ms);
-    // Neither the map load nor the offline pacing wait is frame time.
-    t_total.push_back(total.elapsed_ms() - r.pace_ms - (n_frames == 0 ? load_ms : 0.0));
+    // The work of the frame's stages; the map load and the offline pacing wait are not frame time.
+    t_total.push_back(f.enhance_ms + extract_ms + r.track_ms);
     ++n_frames;
-    states.push_back({frame->t_ns, r.outcome.state, r.outcome.map_id});
-    const enhance::FrameLight light = std::isnan(enhanced.light.exposure_dn) ? measure_light(frame->image) : enhanced.light;
-    diagnostics.push_back({frame->t_ns, r.outcome.state, light, r.n_keypoints, r.outcome.inliers});
+    states.push_back({f.t_ns, r.outcome.state, r.outcome.map_id});
+    diagnostics.push_back({f.t_ns, r.outcome.state, f.light, r.n_keypoints, r.outcome.inliers});
     if (r.T_w_c) {
       ++n_tracked;
       n_localized += loaded && r.outcome.map_id == 0;
-      if (!init_t_ns) init_t_ns = frame->t_ns;
+      if (!init_t_ns) init_t_ns = f.t_ns;
     }
     if (!r.outcome.note.empty() && r.outcome.note != last_note) {
-      spdlog::debug("frame {}: {}", frame->index, r.outcome.note);
+      spdlog::debug("frame {}: {}", f.index, r.outcome.note);
       last_note = r.outcome.note;
     }
     const auto m = system->current_map();
     progress.update(n_frames, fmt::format("{} | tracked {} | map {}: {} kf, {} pts", io::to_string(r.outcome.state),
                                           n_tracked, m.map_id, m.keyframes, m.points));
+    current = lookahead ? lookahead->get() : prepare(system->initializing());
   }
+  const double run_s = wall.elapsed_s();
   progress.finish();
-  if (n_frames == 0) fail("dataset {} has no frames to run on", a.dataset);
   system->finish();
   std::optional<size_t> saved_bytes;
   double save_ms = 0;
@@ -318,6 +372,8 @@ int run(const RunArgs& a) {
   j["frames"] = n_frames;
   j["frames_dropped"] = n_dropped;
   j["frames_tracked"] = n_tracked;
+  j["lookahead"] = {{"enabled", a.lookahead}, {"frames_extracted_again", n_extracted_again}};
+  j["throughput_fps"] = run_s > 0 ? static_cast<double>(n_frames) / run_s : 0.0;
   j["tracked_fraction"] = static_cast<double>(n_tracked) / static_cast<double>(n_frames);
   j["time_to_initialize_s"] = init_t_ns ? nlohmann::json(static_cast<double>(*init_t_ns - *first_t_ns) * 1e-9)
                                         : nlohmann::json(nullptr);
@@ -330,6 +386,7 @@ int run(const RunArgs& a) {
                     {"extract", timing_json(t_extract)},
                     {"track", timing_json(t_track)},
                     {"total", timing_json(t_total)},
+                    {"latency", timing_json(t_latency)},
                     {"pace_wait", timing_json(t_pace)},
                     {"local_ba", timing_json(ms.local_ba_ms)},
                     {"loop_detection", timing_json(ls.detect_ms)},
@@ -408,8 +465,10 @@ int run(const RunArgs& a) {
     for (const auto& o : other_maps) others += fmt::format(" trajectory_map{}.txt ({} frames)", o["map"].get<int>(), o["frames"].get<size_t>());
     fmt::print("trajectory.txt holds map {} (the map that tracked the most frames); other maps:{}\n", trajectory_map, others);
   }
-  fmt::print("ms per frame (median): enhance {:.2f}, extract {:.2f}, track {:.2f}, total {:.2f}\n",
-             summarize(t_enhance).median, summarize(t_extract).median, summarize(t_track).median, total.median);
+  fmt::print("ms per frame (median): enhance {:.2f}, extract {:.2f}, track {:.2f}, total {:.2f}; latency {:.2f}, "
+             "{:.1f} frames/s{}\n",
+             summarize(t_enhance).median, summarize(t_extract).median, summarize(t_track).median, total.median,
+             summarize(t_latency).median, j["throughput_fps"].get<double>(), a.lookahead ? " (look-ahead)" : "");
   if (loaded) {
     fmt::print("loaded map {} ({} keyframes, {} points) in {:.0f} ms; {} frames localized in it ({:.1f}%)\n",
                a.load_map, loaded->keyframes, loaded->points, load_ms, n_localized,
@@ -470,6 +529,9 @@ RunFn setup(CLI::App& sub) {
       ->needs(load);
   sub.add_flag("--no-mapping-thread", a->no_thread,
                "Run local mapping and loop closing inline after each keyframe (slower, deterministic for a given seed)");
+  sub.add_flag("--lookahead", a->lookahead,
+               "Read, enhance and extract the next frame on a thread of its own while this one is tracked (the "
+               "results are those of the sequential run; faster only where a core is free: see docs/benchmarks.md)");
   sub.add_flag("--no-loop-closing", a->no_loop_closing,
                "Do not close loops (same as DarkSLAM.loopClosing: 0; loops are closed by default when a vocabulary "
                "is loaded)");

@@ -58,25 +58,36 @@ System::System(const geometry::PinholeCamera& camera, const SlamOptions& options
 
 System::~System() { finish(); }
 
-FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index) {
+ExtractedFrame System::extract(const cv::Mat& gray, size_t index, bool for_initialization) {
   if (gray.type() != CV_8UC1) fail("SLAM input must be 8-bit gray (frame {})", index);
   if (gray.cols != camera_.width() || gray.rows != camera_.height()) {
     fail("frame {} is {}x{}, the camera is {}x{}", index, gray.cols, gray.rows, camera_.width(), camera_.height());
   }
+  Stopwatch clock;
+  feature::OrbExtractor& ex = for_initialization ? init_extractor_ : extractor_;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  ex.extract(gray, keypoints, descriptors);
+  ExtractedFrame e;
+  e.features = std::make_shared<const feature::FrameFeatures>(
+      feature::FrameFeatures::build(std::move(keypoints), std::move(descriptors), ex.levels(), camera_));
+  e.for_initialization = for_initialization;
+  e.extract_ms = clock.elapsed_ms();
+  return e;
+}
+
+FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index, ExtractedFrame extracted) {
   FrameResult r;
   Stopwatch clock;
   tracking_->pace_to_mapping(t_ns);
   r.pace_ms = clock.elapsed_ms();
+  if (!extracted.features || extracted.for_initialization != initializing()) {
+    extracted = extract(gray, index, initializing());
+  }
+  r.n_keypoints = extracted.features->size();
+  r.extract_ms = extracted.extract_ms;
   clock.restart();
-  feature::OrbExtractor& ex = tracking_->initializing() ? init_extractor_ : extractor_;
-  std::vector<cv::KeyPoint> keypoints;
-  cv::Mat descriptors;
-  ex.extract(gray, keypoints, descriptors);
-  auto features = std::make_shared<feature::FrameFeatures>(
-      feature::FrameFeatures::build(std::move(keypoints), std::move(descriptors), ex.levels(), camera_));
-  r.n_keypoints = features->size();
-  r.extract_ms = clock.elapsed_ms();
-  clock.restart();
+  auto features = std::move(extracted.features);
   r.outcome = tracking_->track(Frame(index, t_ns, std::move(features)));
   if (r.outcome.state == io::TrackingState::Ok && r.outcome.T_c_w) {
     r.T_w_c = r.outcome.T_c_w->inverse();

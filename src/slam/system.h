@@ -29,6 +29,14 @@ struct FrameResult {
   double pace_ms = 0;  // waited for local mapping before the frame (offline pacing), not frame time
 };
 
+// A frame's ORB features, extracted ahead of tracking (System::extract): with the extractor
+// for initialization (more features) or for tracking.
+struct ExtractedFrame {
+  std::shared_ptr<const feature::FrameFeatures> features;
+  bool for_initialization = false;
+  double extract_ms = 0;
+};
+
 struct MapSummary {
   int map_id = -1;
   size_t keyframes = 0;
@@ -51,7 +59,18 @@ class System {
   System& operator=(const System&) = delete;
 
   // One 8-bit gray frame (already enhanced). Frames must come in increasing time.
-  FrameResult process(const cv::Mat& gray, int64_t t_ns, size_t index);
+  FrameResult process(const cv::Mat& gray, int64_t t_ns, size_t index) { return process(gray, t_ns, index, {}); }
+  // The same with its features extracted ahead (extract(), on another thread while the previous
+  // frame was tracked); they are used when they came from the extractor this frame needs
+  // (initializing() may have changed with the previous frame), else it is extracted again, so
+  // that results do not depend on the look-ahead.
+  FrameResult process(const cv::Mat& gray, int64_t t_ns, size_t index, ExtractedFrame extracted);
+  // Whether the next frame needs the initialization extractor (the tracker is not initialized).
+  bool initializing() const { return tracking_->initializing(); }
+  // Extracts a frame's features (checks its size and type). Touches only the extractors: may run
+  // on one other thread at a time while process() tracks the previous frame, but not while
+  // process() extracts (that is, join it before calling process for its frame).
+  ExtractedFrame extract(const cv::Mat& gray, size_t index, bool for_initialization);
   // Lets local mapping and loop closing finish their queues (and a running global bundle
   // adjustment) and stops them; then the final global bundle adjustment
   // (SlamOptions::final_ba_iterations) of every map with tracked frames.

@@ -1,1 +1,1 @@
-darkslam_test(test_common SOURCES test_stats.cpp test_se3.cpp DEPS darkslam::common)
+darkslam_test(test_common SOURCES test_stats.cpp test_se3.cpp test_lookahead.cpp DEPS darkslam::common)

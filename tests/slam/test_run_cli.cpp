@@ -244,15 +244,20 @@ TEST(RunCli, BadInputIsAClearError) {
 
 // The lights go out for 2 s: tracking is lost, then relocalizes in the same map within 10
 // frames (issue 7's relocalization criterion); with mapping inline, a seed gives the same run.
+// The second run reads, enhances and extracts each frame while the previous one is tracked
+// (--lookahead): the frame after the one that initialized was extracted ahead for
+// initialization (twice the features) and is extracted again for tracking; the results must
+// not change.
 TEST(RunCli, RelocalizesAfterABlackoutInTheSameMapAndIsDeterministic) {
   DARKSLAM_REQUIRE_SHARED();
   test::TempDir dir;
-  std::string traj[2];
+  std::string traj[2], states_text[2];
   for (int i = 0; i < 2; ++i) {
     const fs::path out = dir / ("out" + std::to_string(i));
     const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + tum() +
                                      "/camera.yaml --out " + out.string() +
-                                     " --max-frames 300 --blackout 6:2 --no-mapping-thread --seed 1 -q");
+                                     " --max-frames 300 --blackout 6:2 --no-mapping-thread --seed 1 -q" +
+                                     (i == 1 ? " --lookahead" : ""));
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_NE(r.output.find("blackout 6.00-8.00 s: tracking resumed"), std::string::npos) << r.output;
     const auto j = nlohmann::json::parse(io::read_file(out / "summary.json"));
@@ -272,8 +277,16 @@ TEST(RunCli, RelocalizesAfterABlackoutInTheSameMapAndIsDeterministic) {
       }
     }
     traj[i] = io::read_file(out / "trajectory.txt");
+    states_text[i] = io::read_file(out / "states.txt");
+    EXPECT_EQ(j["lookahead"]["enabled"].get<bool>(), i == 1);
+    if (i == 1) {
+      EXPECT_GE(j["lookahead"]["frames_extracted_again"].get<int>(), 1) << "the frame after initialization";
+    }
+    EXPECT_GT(j["throughput_fps"].get<double>(), 0.0);
+    EXPECT_TRUE(j["timing_ms"]["latency"]["median"].is_number());
   }
-  EXPECT_EQ(traj[0], traj[1]) << "same seed, mapping inline: the same trajectory";
+  EXPECT_EQ(traj[0], traj[1]) << "same seed, mapping inline, with and without the look-ahead: the same trajectory";
+  EXPECT_EQ(states_text[0], states_text[1]);
 }
 
 TEST(RunCli, BadBlackoutIsAUsageError) {
