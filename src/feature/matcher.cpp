@@ -19,8 +19,24 @@ void check_descriptors(const cv::Mat& d, const char* what) {
 }  // namespace
 
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-__attribute__((target_clones("popcnt", "default")))
+#define DARKSLAM_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
+#else
+#define DARKSLAM_POPCNT_CLONES
 #endif
+
+DARKSLAM_POPCNT_CLONES
+int hamming256(const uint8_t* a, const uint8_t* b) {
+  int d = 0;
+  for (int k = 0; k < 4; ++k) {
+    uint64_t x, y;
+    std::memcpy(&x, a + 8 * k, 8);
+    std::memcpy(&y, b + 8 * k, 8);
+    d += std::popcount(x ^ y);
+  }
+  return d;
+}
+
+DARKSLAM_POPCNT_CLONES
 void hamming256_many(const uint8_t* query, const uint8_t* rows, size_t n, size_t stride, int* out) {
   uint64_t q[4];
   std::memcpy(q, query, 32);

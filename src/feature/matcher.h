@@ -32,17 +32,10 @@ constexpr int TH_LOW = 50;
 // Bins of the rotation-consistency histogram (12 degrees each).
 constexpr int kRotationBins = 30;
 
-// Hamming distance of two 32-byte descriptors.
-inline int hamming256(const uint8_t* a, const uint8_t* b) {
-  int d = 0;
-  for (int k = 0; k < 4; ++k) {
-    uint64_t x, y;
-    std::memcpy(&x, a + 8 * k, 8);
-    std::memcpy(&y, b + 8 * k, 8);
-    d += std::popcount(x ^ y);
-  }
-  return d;
-}
+// Hamming distance of two 32-byte descriptors. Out of line, in a version for CPUs with the
+// popcount instruction and one without (chosen when the program loads): inline, without
+// -mpopcnt, std::popcount compiles to four calls of libgcc's table-based __popcountdi2.
+int hamming256(const uint8_t* a, const uint8_t* b);
 inline int hamming256(const cv::Mat& a, int row_a, const cv::Mat& b, int row_b) {
   return hamming256(a.ptr<uint8_t>(row_a), b.ptr<uint8_t>(row_b));
 }
