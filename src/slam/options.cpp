@@ -67,15 +67,17 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 
 std::string SlamOptions::describe() const {
   return fmt::format(
-      "{}\ninit: {}x features, matches for 5% of the reference's keypoints within [{}, {}], {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
-      "tracking: min inliers {}, keyframe ref ratio {}, {} Hz, {}; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
-      "loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
-      extractor.describe(), init_features_factor, two_view.min_triangulated, two_view.min_matches,
-      two_view.min_parallax_deg, two_view.min_triangulated, init_min_map_points,
-      init_search_window, init_max_frames, min_inliers_tracking, keyframe_ref_ratio, frame_rate_hz,
+      "{}\ninit: {}x features, frames with more than {} keypoints, matches for 5% of the reference's keypoints within [{}, {}], {} RANSAC iterations, {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
+      "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz, {}; lost: {}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
+      "vocabulary: {}; loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
+      extractor.describe(), init_features_factor, init_min_keypoints, two_view.min_triangulated, two_view.min_matches,
+      two_view.ransac_iterations, two_view.min_parallax_deg, two_view.min_triangulated, init_min_map_points,
+      init_search_window, init_max_frames, min_inliers_tracking, min_inliers_motion, keyframe_ref_ratio, frame_rate_hz,
       pace_while_mapping && local_mapping_thread ? "frames at their timestamps' pace while mapping is busy"
                                                  : "frames as they come",
-      local_ba_iterations, covisible_for_triangulation, triangulation_min_parallax_deg, seed, loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
+      relocalize ? "relocalize" : "no relocalization", lost_seconds_before_new_map, local_ba_iterations, covisible_for_triangulation, triangulation_min_parallax_deg, seed,
+      vocabulary.empty() ? std::string("the default (DARKSLAM_VOCAB, data/vocab)") : vocabulary,
+      loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
       final_ba_iterations > 0 ? fmt::format("{} iterations", final_ba_iterations) : std::string("off"),
       refine_frame_poses ? fmt::format("refined against the final map (up to {} matches per frame)", refine_max_observations)
                          : "recomposed from reference keyframes");

@@ -368,3 +368,20 @@ TEST(RunCli, DefaultFrontEndWritesPerFrameDiagnostics) {
   EXPECT_LT(exposure, 20.0) << line;
   EXPECT_GT(gain, 3.0) << line;
 }
+
+// The start-up log names the values in use, those set in the settings file included.
+TEST(RunCli, StartUpLogShowsTheValuesInUse) {
+  DARKSLAM_REQUIRE_SHARED();
+  test::TempDir dir;
+  const auto settings = tum_settings_with(dir / "s.yaml",
+                                          "DarkSLAM.init.ransacIterations: 123\nDarkSLAM.init.minKeypoints: 77\n"
+                                          "DarkSLAM.tracking.lostSecondsBeforeNewMap: 0.75\n"
+                                          "DarkSLAM.tracking.relocalize: 0\nDarkSLAM.vocabulary: none");
+  const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + settings.string() +
+                                   " --max-frames 2 -q --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* s : {"frames with more than 77 keypoints", "123 RANSAC iterations", "(10 before the local map)",
+                        "lost: no relocalization, a new map after 0.75 s", "vocabulary: none"}) {
+    EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
+  }
+}
