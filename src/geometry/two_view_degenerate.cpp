@@ -8,6 +8,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include "geometry/opencv_pose.h"
 #include "geometry/two_view.h"
 
 namespace darkslam::geometry {
@@ -85,13 +86,9 @@ Registration register_third_view(const MotionCandidate& c, const std::vector<std
   std::vector<cv::Point2d> img_in;
   for (int k : in) obj_in.push_back(object[static_cast<size_t>(k)]), img_in.push_back(image[static_cast<size_t>(k)]);
   cv::solvePnP(obj_in, img_in, Kcv, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-  cv::Mat Rcv;
-  cv::Rodrigues(rvec, Rcv);
-  Mat33 R;
-  Vec3 t;
-  cv::cv2eigen(Rcv, R);
-  cv::cv2eigen(tvec, t);
-  r.T_c3_c1 = SE3(R, t);
+  r.T_c3_c1 = se3_from_rvec_tvec(rvec, tvec);
+  const Mat33 R = r.T_c3_c1.rotation();
+  const Vec3 t = r.T_c3_c1.translation();
   for (size_t k = 0; k < object.size(); ++k) {
     const Vec3 X3 = R * X[index[k]] + t;
     if (X3.z() <= 0) continue;

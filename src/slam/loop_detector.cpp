@@ -261,11 +261,7 @@ std::optional<LoopMatch> LoopDetector::verify(const map::KeyFramePtr& kf, const 
       if (have.count(p.get())) continue;
       const auto pred = predict_in_view(*p, T_c_w, f1, camera_, 0.5);
       if (!pred) continue;
-      feature::ProjectionQuery q;
-      q.px = pred->px;
-      q.level = pred->level;
-      q.descriptor = p->descriptor().data();
-      queries.push_back(q);
+      queries.push_back(projection_query(*p, *pred, false));
       query_points.push_back(p);
     }
     feature::ProjectionSearchOptions so;

@@ -54,12 +54,7 @@ int confirm_in_covisible(const LoopMatch& match, const geometry::PinholeCamera& 
       if (!p || p->bad()) continue;
       const auto pred = predict_in_view(*p, T_k_other, k->features(), camera);
       if (!pred) continue;
-      feature::ProjectionQuery q;
-      q.px = pred->px;
-      q.level = pred->level;
-      q.descriptor = p->descriptor().data();
-      q.radius_factor = view_radius_factor(pred->view_cos);
-      queries.push_back(q);
+      queries.push_back(projection_query(*p, *pred));
     }
     feature::ProjectionSearchOptions so;
     so.radius = 3.0;

@@ -30,6 +30,18 @@ std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const
 // ORB-SLAM2's window factor for local-map search: 2.5 when seen almost head-on, 4 otherwise.
 inline double view_radius_factor(double view_cos) { return view_cos > 0.998 ? 2.5 : 4.0; }
 
+// The projection query for `point` where `pred` puts it; with_view_radius: the window widened by
+// view_radius_factor (local-map searches), else the matcher's radius as it is.
+inline feature::ProjectionQuery projection_query(const map::MapPoint& point, const PointPrediction& pred,
+                                                 bool with_view_radius = true) {
+  feature::ProjectionQuery q;
+  q.px = pred.px;
+  q.level = pred.level;
+  q.descriptor = point.descriptor().data();
+  if (with_view_radius) q.radius_factor = view_radius_factor(pred.view_cos);
+  return q;
+}
+
 // Which of two duplicates survives a fusion: the one with more observations (local mapping), or
 // always the projected one (loop closing keeps the loop side's points, ORB-SLAM2's Replace).
 enum class FuseKeep { BetterObserved, Projected };

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "feature/matcher.h"
+#include "geometry/opencv_pose.h"
 #include "optimize/pose_optimizer.h"
 
 namespace darkslam::slam {
@@ -162,14 +163,8 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
     const bool found =
         cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, 300, 4.0f, 0.99, inliers, cv::SOLVEPNP_EPNP);
     if (!found || inliers.size() < 10) continue;
-    cv::Mat Rcv;
-    cv::Rodrigues(rvec, Rcv);
-    Mat33 R;
-    Vec3 t;
-    cv::cv2eigen(Rcv, R);
-    cv::cv2eigen(tvec, t);
     frame.clear_matches();
-    frame.T_c_w = SE3(R, t);
+    frame.T_c_w = geometry::se3_from_rvec_tvec(rvec, tvec);
     for (int k : inliers) frame.points[pairs[static_cast<size_t>(k)].first] = pairs[static_cast<size_t>(k)].second;
     int n = optimize(frame, camera);
     if (n < 10) continue;

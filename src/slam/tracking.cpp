@@ -477,12 +477,7 @@ int Tracking::search_local_points(Frame& frame) {
     const auto pred = predict_in_view(*p, *frame.T_c_w, *frame.features, camera_, 0.5);
     if (!pred) continue;
     p->increase_visible();
-    feature::ProjectionQuery q;
-    q.px = pred->px;
-    q.level = pred->level;
-    q.descriptor = p->descriptor().data();
-    q.radius_factor = view_radius_factor(pred->view_cos);
-    queries.push_back(q);
+    queries.push_back(projection_query(*p, *pred));
     query_points.push_back(p);
   }
   feature::ProjectionSearchOptions so;
