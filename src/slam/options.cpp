@@ -41,6 +41,11 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   const int relocalize = s.integer_or("DarkSLAM.tracking.relocalize", 1);
   if (relocalize != 0 && relocalize != 1) bad("DarkSLAM.tracking.relocalize must be 0 or 1");
   o.relocalize = relocalize == 1;
+  o.relocalize_speed_factor = s.number_or("DarkSLAM.tracking.relocalizeSpeedFactor", o.relocalize_speed_factor);
+  if (!(o.relocalize_speed_factor >= 0)) bad("DarkSLAM.tracking.relocalizeSpeedFactor must be >= 0 (0: no bound)");
+  o.relocalize_min_match_share = s.number_or("DarkSLAM.tracking.relocalizeMinMatchShare", o.relocalize_min_match_share);
+  if (!(o.relocalize_min_match_share >= 0 && o.relocalize_min_match_share <= 1))
+    bad("DarkSLAM.tracking.relocalizeMinMatchShare must be within [0, 1] (0: no check)");
   o.local_ba_iterations = s.integer_or("DarkSLAM.mapping.baIterations", o.local_ba_iterations);
   o.triangulation_min_parallax_deg = s.number_or("DarkSLAM.mapping.minParallaxDeg", o.triangulation_min_parallax_deg);
   if (!(o.triangulation_min_parallax_deg >= 0 && o.triangulation_min_parallax_deg < 90))
@@ -68,14 +73,23 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 std::string SlamOptions::describe() const {
   return fmt::format(
       "{}\ninit: {}x features, frames with more than {} keypoints, matches for 5% of the reference's keypoints within [{}, {}], {} RANSAC iterations, {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
-      "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz, {}; lost: {}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
+      "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz, {}; lost: {}{}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
       "vocabulary: {}; loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
       extractor.describe(), init_features_factor, init_min_keypoints, two_view.min_triangulated, two_view.min_matches,
       two_view.ransac_iterations, two_view.min_parallax_deg, two_view.min_triangulated, init_min_map_points,
       init_search_window, init_max_frames, min_inliers_tracking, min_inliers_motion, keyframe_ref_ratio, frame_rate_hz,
       pace_while_mapping && local_mapping_thread ? "frames at their timestamps' pace while mapping is busy"
                                                  : "frames as they come",
-      relocalize ? "relocalize" : "no relocalization", lost_seconds_before_new_map, local_ba_iterations, covisible_for_triangulation, triangulation_min_parallax_deg, seed,
+      relocalize ? "relocalize" : "no relocalization",
+      !relocalize ? std::string()
+                  : (relocalize_speed_factor > 0
+                         ? fmt::format(" where reachable ({}x the fastest speed of the last 5 s)", relocalize_speed_factor)
+                         : std::string(" anywhere")) +
+                        (relocalize_min_match_share > 0
+                             ? fmt::format(", confirmed when the local map matches {}x as well as tracking did",
+                                           relocalize_min_match_share)
+                             : std::string()),
+      lost_seconds_before_new_map, local_ba_iterations, covisible_for_triangulation, triangulation_min_parallax_deg, seed,
       vocabulary.empty() ? std::string("the default (DARKSLAM_VOCAB, data/vocab)") : vocabulary,
       loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
       final_ba_iterations > 0 ? fmt::format("{} iterations", final_ba_iterations) : std::string("off"),

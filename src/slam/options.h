@@ -36,6 +36,15 @@ struct SlamOptions {
   // false: a lost tracker does not relocalize but starts a new map at once, and earlier maps
   // come back only by merging (DarkSLAM.tracking.relocalize: 0; to study merging alone).
   bool relocalize = true;
+  // A relocalized pose must be reachable from the last tracked one: at most this many times the
+  // fastest speed and turn rate of the last 5 s, times the time lost, plus a quarter of the
+  // scene depth and half the field of view (slam/motion_bound.h;
+  // DarkSLAM.tracking.relocalizeSpeedFactor; 0: any pose).
+  double relocalize_speed_factor = 3.0;
+  // A relocalized frame must match at least this share of what tracking matched (inliers over
+  // local-map points in view, median of the last 3 s; DarkSLAM.tracking.relocalizeMinMatchShare;
+  // 0: no check).
+  double relocalize_min_match_share = 0.5;
 
   int local_ba_iterations = 5;       // first pass (then 10 without outliers)
   int covisible_for_triangulation = 20;

@@ -91,7 +91,7 @@ int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::
 }  // namespace
 
 RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::PinholeCamera &camera,
-                                const SlamOptions &options) {
+                                const SlamOptions &options, const PoseCheck &check) {
   RelocalizationResult res;
   // Score keyframes by descriptor matches to their map points.
   struct Candidate {
@@ -145,6 +145,7 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
   }
   cv::Mat K;
   cv::eigen2cv(camera.K(), K);
+  std::string rejected;
   for (const auto &c : candidates) {
     std::vector<cv::Point3f> obj;
     std::vector<cv::Point2f> img;
@@ -174,6 +175,12 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
         if (n + guided_search(frame, *c.kf, camera, 3, 64) >= kMinInliers) n = optimize(frame, camera);
       }
     }
+    if (n >= kMinInliers && check) {
+      if (std::string why = check(*frame.T_c_w); !why.empty()) {
+        rejected += fmt::format("; keyframe {} ({} inliers) rejected: {}", c.kf->id(), n, why);
+        continue;
+      }
+    }
     if (n >= kMinInliers) {
       res.ok = true;
       res.keyframe = c.kf;
@@ -184,7 +191,7 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
     }
   }
   frame.clear_matches();
-  res.note = fmt::format("relocalization failed ({} candidates)", candidates.size());
+  res.note = fmt::format("relocalization failed ({} candidates){}", candidates.size(), rejected);
   return res;
 }
 

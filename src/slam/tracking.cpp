@@ -19,6 +19,13 @@ namespace darkslam::slam {
 
 namespace {
 optimize::PinholeIntrinsics intrinsics(const geometry::PinholeCamera& c) { return {c.fx(), c.fy(), c.cx(), c.cy()}; }
+
+MotionBoundOptions motion_bound_options(const SlamOptions& o, const geometry::PinholeCamera& camera) {
+  MotionBoundOptions m;
+  m.speed_factor = o.relocalize_speed_factor;
+  m.min_angle_rad = std::atan(0.5 * camera.width() / camera.fx());  // half the horizontal field of view
+  return m;
+}
 }  // namespace
 
 Tracking::Tracking(const SlamOptions& options, const geometry::PinholeCamera& camera, LocalMapping& mapping,
@@ -27,7 +34,8 @@ Tracking::Tracking(const SlamOptions& options, const geometry::PinholeCamera& ca
       camera_(camera),
       mapping_(mapping),
       vocabulary_(std::move(vocabulary)),
-      initializer_(options, camera) {
+      initializer_(options, camera),
+      motion_bound_(motion_bound_options(options, camera)) {
   start_new_map("start");
 }
 
@@ -54,16 +62,22 @@ void Tracking::start_new_map(const std::string& why) {
   if (why != "start") spdlog::info("tracking: new map {} ({})", map_->id(), why);
 }
 
+PoseCheck Tracking::reachable(const map::Map& m, const Frame& frame) const {
+  return [this, id = m.id(), t_ns = frame.t_ns](const SE3& T_c_w) { return motion_bound_.check(id, T_c_w, t_ns); };
+}
+
 bool Tracking::return_to_lost_map(Frame& frame, TrackOutcome& out) {
   if (!lost_map_ || map_->n_keyframes() > 0 || !options_.relocalize) return false;
   ensure_bow(frame);
   RelocalizationResult reloc;
   {
     std::lock_guard lock(lost_map_->mutex());
-    reloc = relocalize(frame, *lost_map_, camera_, options_);
+    reloc = relocalize(frame, *lost_map_, camera_, options_, reachable(*lost_map_, frame));
   }
   if (!reloc.ok) return false;
-  // The new map holds nothing yet: give it up and continue in the lost one.
+  // The new map holds nothing yet: give it up and continue in the lost one (kept in
+  // returned_from_ until the local map confirms the relocalization).
+  returned_from_ = map_;
   if (!maps_.empty() && maps_.back() == map_) maps_.pop_back();
   map_ = std::move(lost_map_);
   lost_map_.reset();
@@ -76,6 +90,44 @@ bool Tracking::return_to_lost_map(Frame& frame, TrackOutcome& out) {
   out.note = fmt::format("back in map {} before the new one initialized: {}", map_->id(), reloc.note);
   spdlog::debug("frame {}: {}", frame.index, out.note);
   return true;
+}
+
+void Tracking::remember_match_share(double share) {
+  match_shares_.push_back(share);
+  const size_t keep = static_cast<size_t>(std::max(10.0, kMatchShareHistorySeconds * options_.frame_rate_hz));
+  while (match_shares_.size() > keep) match_shares_.pop_front();
+}
+
+std::string Tracking::unconfirmed_relocalization(double share) const {
+  if (options_.relocalize_min_match_share <= 0 || match_shares_.size() < 10) return {};
+  std::vector<double> v(match_shares_.begin(), match_shares_.end());
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  const double typical = v[v.size() / 2];
+  if (share >= options_.relocalize_min_match_share * typical) return {};
+  return fmt::format("relocalization not confirmed by the local map: {:.0f}% of its points in view match, tracking "
+                     "matched {:.0f}% (median of the last {} frames; need {}x that)",
+                     100 * share, 100 * typical, v.size(), options_.relocalize_min_match_share);
+}
+
+void Tracking::abandon_relocalization(const Frame& frame, const std::string& why, TrackOutcome& out) {
+  last_reloc_frame_.reset();
+  velocity_.reset();
+  if (returned_from_) {
+    // Back to the new map that was waiting to initialize; the lost map stays lost.
+    lost_map_ = map_;
+    map_ = std::move(returned_from_);
+    maps_.push_back(map_);
+    mapping_.set_map(map_);
+    initializer_.reset();
+    state_ = io::TrackingState::NotInitialized;
+  } else {
+    // Still lost in this map: the frames keep counting towards a new map.
+    state_ = io::TrackingState::Lost;
+    if (static_cast<int>(frame.size()) > options_.init_min_keypoints) ++lost_frames_;
+  }
+  out.state = state_;
+  out.map_id = map_->id();
+  out.note = why;
 }
 
 void Tracking::adopt_map(std::shared_ptr<map::Map> m) {
@@ -100,7 +152,7 @@ TrackOutcome Tracking::track(Frame frame) {
       // A young map of 5 keyframes or fewer is rather started again (ORB-SLAM2 resets); a
       // loaded map is relocalized in whatever its size.
       if ((options_.relocalize && map_->n_keyframes() > 5) || map_ == loaded_map_) {
-        reloc = relocalize(frame, *map_, camera_, options_);
+        reloc = relocalize(frame, *map_, camera_, options_, reachable(*map_, frame));
       }
     }
     if (reloc.ok) {
@@ -151,7 +203,16 @@ TrackOutcome Tracking::track(Frame frame) {
     }
   }
   int inliers = 0;
-  if (ok) ok = track_local_map(frame, inliers);
+  double match_share = 0;
+  if (ok) ok = track_local_map(frame, inliers, match_share);
+  if (ok && relocalized_now) {
+    if (std::string why = unconfirmed_relocalization(match_share); !why.empty()) {
+      abandon_relocalization(frame, why, out);
+      return out;
+    }
+  }
+  if (ok && !relocalized_now) remember_match_share(match_share);
+  returned_from_.reset();
   out.map_id = map_->id();
   out.inliers = inliers;
   if (!ok) {
@@ -195,6 +256,7 @@ void Tracking::remember_reference(Frame& frame, TrackOutcome& out) {
   if (reference_kf_) frame.reference_keyframe = reference_kf_;
   if (!frame.reference_keyframe || !frame.T_c_w) return;
   last_T_c_r_ = *frame.T_c_w * frame.reference_keyframe->T_c_w().inverse();
+  motion_bound_.observe(map_->id(), frame.reference_keyframe, *frame.T_c_w, frame.t_ns);
   out.reference_keyframe = frame.reference_keyframe;
   out.T_c_r = last_T_c_r_;
   if (!options_.refine_frame_poses) return;
@@ -460,7 +522,7 @@ void Tracking::update_local_map(const Frame& frame) {
   }
 }
 
-int Tracking::search_local_points(Frame& frame) {
+int Tracking::search_local_points(Frame& frame, int& in_view) {
   std::vector<uint8_t> taken(frame.size(), 0);
   std::set<const map::MapPoint*> matched;
   for (size_t i = 0; i < frame.size(); ++i) {
@@ -480,6 +542,7 @@ int Tracking::search_local_points(Frame& frame) {
     queries.push_back(projection_query(*p, *pred));
     query_points.push_back(p);
   }
+  in_view = static_cast<int>(matched.size() + queries.size());
   feature::ProjectionSearchOptions so;
   // A wider window right after relocalization, whose pose is less certain.
   so.radius = last_reloc_frame_ && frame.index < *last_reloc_frame_ + 2 ? 3.0 : 1.0;
@@ -493,16 +556,16 @@ int Tracking::search_local_points(Frame& frame) {
   return n;
 }
 
-bool Tracking::track_local_map(Frame& frame, int& inliers) {
-  int found = 0;
+bool Tracking::track_local_map(Frame& frame, int& inliers, double& match_share) {
+  int found = 0, in_view = 0;
   {
     std::lock_guard lock(map_->mutex());
     update_local_map(frame);
-    found = search_local_points(frame);
+    found = search_local_points(frame, in_view);
   }
   inliers = optimize_and_discard(frame, false);
-  spdlog::debug("frame {}: local map {} kfs {} points, {} new matches, {} inliers", frame.index, local_kfs_.size(),
-                local_points_.size(), found, inliers);
+  spdlog::debug("frame {}: local map {} kfs {} points ({} in view), {} new matches, {} inliers", frame.index,
+                local_kfs_.size(), local_points_.size(), in_view, found, inliers);
   std::lock_guard lock(map_->mutex());
   inliers = 0;
   for (size_t i = 0; i < frame.size(); ++i) {
@@ -513,6 +576,7 @@ bool Tracking::track_local_map(Frame& frame, int& inliers) {
       if (p->n_observations() > 0) ++inliers;
     }
   }
+  match_share = in_view > 0 ? static_cast<double>(inliers) / in_view : 0.0;
   const bool after_reloc = last_reloc_frame_ && frame.index < *last_reloc_frame_ + static_cast<size_t>(options_.frame_rate_hz);
   return inliers >= (after_reloc ? 50 : options_.min_inliers_tracking);
 }

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <initializer_list>
 #include <memory>
 #include <optional>
@@ -19,6 +20,8 @@
 #include "place/vocabulary.h"
 #include "slam/frame.h"
 #include "slam/initializer.h"
+#include "slam/motion_bound.h"
+#include "slam/relocalizer.h"
 #include "slam/local_mapping.h"
 #include "slam/options.h"
 
@@ -82,9 +85,18 @@ class Tracking {
   // Projects the last frame's points with the pose velocity * T_last_w.
   bool track_with_motion_model(Frame& frame, const SE3& velocity);
   bool track_reference_keyframe(Frame& frame);
-  bool track_local_map(Frame& frame, int& inliers);
+  // match_share: inliers over the local-map points predicted in view.
+  bool track_local_map(Frame& frame, int& inliers, double& match_share);
+  // A relocalization must match the local map about as well as tracking did: a place that only
+  // looks alike (a repeated chart) matches the pattern and none of its surroundings. Empty when
+  // confirmed (or without enough history), else why not.
+  std::string unconfirmed_relocalization(double match_share) const;
+  void remember_match_share(double match_share);
+  // Undoes a relocalization the local map did not confirm (back to lost, or to the new map).
+  void abandon_relocalization(const Frame& frame, const std::string& why, TrackOutcome& out);
   void update_local_map(const Frame& frame);
-  int search_local_points(Frame& frame);
+  // Matches local-map points by projection; in_view: the points predicted in view (matched or not).
+  int search_local_points(Frame& frame, int& in_view);
   int optimize_and_discard(Frame& frame, bool map_locked);
   bool need_new_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);
@@ -96,6 +108,8 @@ class Tracking {
   // in the map that was lost (lost_map_); on success tracking goes back to it and the empty new
   // map is dropped. True when it went back (the frame is then tracked as relocalized).
   bool return_to_lost_map(Frame& frame, TrackOutcome& out);
+  // Relocalization's pose check for map m: the pose must be reachable from m's last tracked one.
+  PoseCheck reachable(const map::Map& m, const Frame& frame) const;
   // Before tracking a frame: the last frame's pose from its reference keyframe (which loop
   // closing or bundle adjustment may have moved), its fused points by their replacements.
   // The caller holds the map mutex.
@@ -134,6 +148,14 @@ class Tracking {
   std::vector<map::MapPointPtr> local_points_;
   int lost_frames_ = 0;
   std::optional<size_t> last_reloc_frame_;
+  // Where a lost camera can be (its last tracked pose and speeds); relocalizations are checked
+  // against it.
+  MotionBound motion_bound_;
+  // Local-map match shares of the last frames tracked (not relocalized).
+  static constexpr double kMatchShareHistorySeconds = 3.0;
+  std::deque<double> match_shares_;
+  // The empty new map given up by return_to_lost_map, until the relocalization is confirmed.
+  std::shared_ptr<map::Map> returned_from_;
   std::optional<size_t> first_init_frame_;
   bool localize_only_ = false;
   bool frames_seen_ = false;

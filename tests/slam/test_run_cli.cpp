@@ -4,6 +4,8 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <utility>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "io/state_log.h"
@@ -233,6 +235,16 @@ TEST(RunCli, BadInputIsAClearError) {
                         " --out " + (dir / "o").string() + " -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("reloc.yaml: DarkSLAM.tracking.relocalize must be 0 or 1"), std::string::npos) << r.output;
+  for (const auto& [key, message] : std::vector<std::pair<std::string, std::string>>{
+           {"DarkSLAM.tracking.relocalizeSpeedFactor: -1", "DarkSLAM.tracking.relocalizeSpeedFactor must be >= 0"},
+           {"DarkSLAM.tracking.relocalizeMinMatchShare: 1.5",
+            "DarkSLAM.tracking.relocalizeMinMatchShare must be within [0, 1]"}}) {
+    test::write_file(dir / "bound.yaml", io::read_file(fs::path(tum()) / "camera.yaml") + "\n" + key + "\n");
+    r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "bound.yaml").string() +
+                          " --out " + (dir / "o").string() + " -q");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("bound.yaml: " + message), std::string::npos) << r.output;
+  }
   test::write_file(dir / "fba.yaml",
                    io::read_file(fs::path(tum()) / "camera.yaml") + "\nDarkSLAM.finalBundleAdjustment: -5\n");
   r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "fba.yaml").string() + " --out " +
@@ -383,5 +395,15 @@ TEST(RunCli, StartUpLogShowsTheValuesInUse) {
   for (const char* s : {"frames with more than 77 keypoints", "123 RANSAC iterations", "(10 before the local map)",
                         "lost: no relocalization, a new map after 0.75 s", "vocabulary: none"}) {
     EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
+  }
+  const auto bound = tum_settings_with(dir / "b.yaml",
+                                       "DarkSLAM.tracking.relocalizeSpeedFactor: 2.5\n"
+                                       "DarkSLAM.tracking.relocalizeMinMatchShare: 0.4\nDarkSLAM.vocabulary: none");
+  const auto rb = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + bound.string() +
+                                    " --max-frames 2 -q --out " + (dir / "out2").string());
+  ASSERT_EQ(rb.exit_code, 0) << rb.output;
+  for (const char* s : {"relocalize where reachable (2.5x the fastest speed of the last 5 s)",
+                        "confirmed when the local map matches 0.4x as well as tracking did"}) {
+    EXPECT_NE(rb.output.find(s), std::string::npos) << s << "\n" << rb.output;
   }
 }
