@@ -119,6 +119,7 @@ void Tracking::abandon_relocalization(const Frame& frame, const std::string& why
     maps_.push_back(map_);
     mapping_.set_map(map_);
     initializer_.reset();
+    last_frame_ = Frame();
     state_ = io::TrackingState::NotInitialized;
   } else {
     // Still lost in this map: the frames keep counting towards a new map.
@@ -205,14 +206,21 @@ TrackOutcome Tracking::track(Frame frame) {
   int inliers = 0;
   double match_share = 0;
   if (ok) ok = track_local_map(frame, inliers, match_share);
-  if (ok && relocalized_now) {
-    if (std::string why = unconfirmed_relocalization(match_share); !why.empty()) {
+  // The relocalized frame and the next kConfirmFrames must each match the local map as tracking
+  // did: evidence for the place accumulates over views (a false place matched 27% once against
+  // tracking's 53%, then 20-25%).
+  const bool confirming = last_reloc_frame_ && frame.index <= *last_reloc_frame_ + kConfirmFrames;
+  if (confirming && options_.relocalize_min_match_share > 0) {
+    std::string why = ok ? unconfirmed_relocalization(match_share)
+                         : fmt::format("lost {} frame(s) after relocalizing: {} inliers", frame.index - *last_reloc_frame_,
+                                       inliers);
+    if (!why.empty()) {
       abandon_relocalization(frame, why, out);
       return out;
     }
   }
-  if (ok && !relocalized_now) remember_match_share(match_share);
-  returned_from_.reset();
+  if (ok && !confirming) remember_match_share(match_share);
+  if (!confirming || frame.index == *last_reloc_frame_ + kConfirmFrames) returned_from_.reset();
   out.map_id = map_->id();
   out.inliers = inliers;
   if (!ok) {
@@ -228,7 +236,7 @@ TrackOutcome Tracking::track(Frame frame) {
   } else {
     velocity_.reset();  // after relocalization or dropped frames: no reliable velocity
   }
-  if (!localize_only_ && need_new_keyframe(frame, inliers)) {
+  if (!localize_only_ && !confirming && need_new_keyframe(frame, inliers)) {
     create_keyframe(frame);
     out.new_keyframe = true;
   }
@@ -238,8 +246,16 @@ TrackOutcome Tracking::track(Frame frame) {
   out.state = state_;
   out.T_c_w = frame.T_c_w;
   remember_reference(frame, out);
+  // Speeds and the last pose only from frames whose place is confirmed.
+  if (!confirming) observe_motion(frame);
   last_frame_ = std::move(frame);
   return out;
+}
+
+void Tracking::observe_motion(const Frame& frame) {
+  if (!frame.reference_keyframe || !frame.T_c_w) return;
+  std::lock_guard lock(map_->mutex());  // the keyframe's pose is local mapping's too
+  motion_bound_.observe(map_->id(), frame.reference_keyframe, *frame.T_c_w, frame.t_ns);
 }
 
 void Tracking::update_last_frame() {
@@ -256,7 +272,6 @@ void Tracking::remember_reference(Frame& frame, TrackOutcome& out) {
   if (reference_kf_) frame.reference_keyframe = reference_kf_;
   if (!frame.reference_keyframe || !frame.T_c_w) return;
   last_T_c_r_ = *frame.T_c_w * frame.reference_keyframe->T_c_w().inverse();
-  motion_bound_.observe(map_->id(), frame.reference_keyframe, *frame.T_c_w, frame.t_ns);
   out.reference_keyframe = frame.reference_keyframe;
   out.T_c_r = last_T_c_r_;
   if (!options_.refine_frame_poses) return;
@@ -292,6 +307,7 @@ bool Tracking::initialize(Frame& frame, TrackOutcome& out) {
   out.new_keyframe = true;
   if (!first_init_frame_) first_init_frame_ = frame.index;
   remember_reference(frame, out);
+  observe_motion(frame);
   last_frame_ = std::move(frame);
   return true;
 }

@@ -116,6 +116,8 @@ class Tracking {
   void update_last_frame();
   // After tracking: the frame's reference keyframe and pose relative to it, into `out`.
   void remember_reference(Frame& frame, TrackOutcome& out);
+  // A tracked frame whose place is confirmed, for the motion bound.
+  void observe_motion(const Frame& frame);
   // Computes frame.bow once; false without a vocabulary.
   bool ensure_bow(Frame& frame) const;
   // Sets the keyframe's bag of words (before it enters the map) when there is a vocabulary.
@@ -153,6 +155,7 @@ class Tracking {
   MotionBound motion_bound_;
   // Local-map match shares of the last frames tracked (not relocalized).
   static constexpr double kMatchShareHistorySeconds = 3.0;
+  static constexpr size_t kConfirmFrames = 2;  // after the relocalized one
   std::deque<double> match_shares_;
   // The empty new map given up by return_to_lost_map, until the relocalization is confirmed.
   std::shared_ptr<map::Map> returned_from_;
