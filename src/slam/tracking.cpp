@@ -88,7 +88,6 @@ bool Tracking::return_to_lost_map(Frame& frame, TrackOutcome& out) {
   last_reloc_frame_ = frame.index;
   velocity_.reset();
   out.note = fmt::format("back in map {} before the new one initialized: {}", map_->id(), reloc.note);
-  spdlog::debug("frame {}: {}", frame.index, out.note);
   return true;
 }
 
@@ -116,7 +115,7 @@ void Tracking::abandon_relocalization(const Frame& frame, const std::string& why
     // Back to the new map that was waiting to initialize; the lost map stays lost.
     lost_map_ = map_;
     map_ = std::move(returned_from_);
-    maps_.push_back(map_);
+    if (std::find(maps_.begin(), maps_.end(), map_) == maps_.end()) maps_.push_back(map_);
     mapping_.set_map(map_);
     initializer_.reset();
     last_frame_ = Frame();
@@ -162,7 +161,6 @@ TrackOutcome Tracking::track(Frame frame) {
       last_reloc_frame_ = frame.index;
       velocity_.reset();
       out.note = reloc.note;
-      spdlog::debug("frame {}: {}", frame.index, reloc.note);
     } else {
       // Only frames relocalization could use count (a blackout's black frames do not).
       if (static_cast<int>(frame.size()) > options_.init_min_keypoints) ++lost_frames_;
