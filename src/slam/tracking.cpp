@@ -8,6 +8,7 @@
 #include <set>
 
 #include "common/error.h"
+#include "common/stats.h"
 #include "feature/matcher.h"
 #include "optimize/bundle_adjuster.h"
 #include "optimize/pose_optimizer.h"
@@ -99,13 +100,11 @@ void Tracking::remember_match_share(double share) {
 
 std::string Tracking::unconfirmed_relocalization(double share) const {
   if (options_.relocalize_min_match_share <= 0 || match_shares_.size() < 10) return {};
-  std::vector<double> v(match_shares_.begin(), match_shares_.end());
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  const double typical = v[v.size() / 2];
+  const double typical = median({match_shares_.begin(), match_shares_.end()});
   if (share >= options_.relocalize_min_match_share * typical) return {};
   return fmt::format("relocalization not confirmed by the local map: {:.0f}% of its points in view match, tracking "
                      "matched {:.0f}% (median of the last {} frames; need {}x that)",
-                     100 * share, 100 * typical, v.size(), options_.relocalize_min_match_share);
+                     100 * share, 100 * typical, match_shares_.size(), options_.relocalize_min_match_share);
 }
 
 void Tracking::abandon_relocalization(const Frame& frame, const std::string& why, TrackOutcome& out) {
