@@ -206,8 +206,9 @@ TrackOutcome Tracking::track(Frame frame) {
   // The relocalized frame and the next kConfirmFrames must each match the local map as tracking
   // did: evidence for the place accumulates over views (a false place matched 27% once against
   // tracking's 53%, then 20-25%).
-  const bool confirming = last_reloc_frame_ && frame.index <= *last_reloc_frame_ + kConfirmFrames;
-  if (confirming && options_.relocalize_min_match_share > 0) {
+  const bool confirming = options_.relocalize_min_match_share > 0 && last_reloc_frame_ &&
+                          frame.index <= *last_reloc_frame_ + kConfirmFrames;
+  if (confirming) {
     std::string why = ok ? unconfirmed_relocalization(match_share)
                          : fmt::format("lost {} frame(s) after relocalizing: {} inliers", frame.index - *last_reloc_frame_,
                                        inliers);
