@@ -7,12 +7,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "command.h"
 #include "common/error.h"
+#include "common/interrupt.h"
 #include "common/lookahead.h"
 #include "common/progress.h"
 #include "common/stats.h"
@@ -41,6 +43,7 @@ struct RunArgs {
   bool realtime = false;
   uint64_t seed = 0;
   double fps = 0;
+  std::string camera_size;  // WxH for camera:N
   size_t max_frames = 0;
   bool no_thread = false;
   bool no_loop_closing = false;
@@ -75,6 +78,17 @@ std::string parse_blackout(const std::string& text, Blackout* out) {
   }
   if (!(start >= 0) || !(duration > 0)) return fmt::format("--blackout {}: START must be >= 0 and SECONDS > 0", text);
   if (out) *out = {start, start + duration};
+  return {};
+}
+
+// "WxH" -> size; an empty string when valid, else what is wrong (CLI11 validator).
+std::string parse_size(const std::string& text, cv::Size* out) {
+  int w = 0, h = 0;
+  char x = 0, rest = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &rest) != 3 || x != 'x' || w <= 0 || h <= 0) {
+    return fmt::format("--camera-size expects WxH (two positive integers, e.g. 640x480), got '{}'", text);
+  }
+  if (out) *out = cv::Size(w, h);
   return {};
 }
 
@@ -158,7 +172,10 @@ int run(const RunArgs& a) {
   io::DatasetOptions dopt;
   dopt.fps = a.fps;
   dopt.color = io::ColorMode::AsIs;
+  if (!a.camera_size.empty()) parse_size(a.camera_size, &dopt.capture_size);  // validated by CLI11
+  install_interrupt_handler();  // Ctrl-C ends the run with every output written
   auto dataset = io::open_dataset(a.dataset, dopt);
+  const bool live = dataset->kind() == io::DatasetKind::Live;
   std::vector<Blackout> blackouts(a.blackout.size());
   for (size_t i = 0; i < a.blackout.size(); ++i) parse_blackout(a.blackout[i], &blackouts[i]);  // validated by CLI11
   size_t n_blacked_out = 0;
@@ -182,7 +199,8 @@ int run(const RunArgs& a) {
   options.seed = a.seed;
   if (a.no_thread) options.local_mapping_thread = false;
   if (a.no_loop_closing) options.loop_closing = false;
-  if (a.realtime) options.pace_while_mapping = false;
+  // A live camera paces itself; offline runs wait for mapping as a camera's frames would.
+  if (a.realtime || live) options.pace_while_mapping = false;
 
   enhance::EnhancerOptions eopt;
   eopt.models_dir = a.models;
@@ -224,8 +242,10 @@ int run(const RunArgs& a) {
   // this runs on the worker thread while the previous frame is tracked: it touches only the
   // dataset, the enhancer, the blackout count and the extractors.
   auto prepare = [&](std::optional<bool> extract_for_init) -> std::optional<PreparedFrame> {
-    const double arrival_s = wall.elapsed_s();
+    double arrival_s = wall.elapsed_s();
+    if (interrupted()) return std::nullopt;
     auto frame = dataset->next();
+    if (live) arrival_s = wall.elapsed_s();  // next() waited for the camera
     if (!frame || (a.max_frames && frame->index >= a.start_frame + a.max_frames)) return std::nullopt;
     if (!first_t_ns) first_t_ns = frame->t_ns;
     PreparedFrame p;
@@ -329,6 +349,8 @@ int run(const RunArgs& a) {
   }
   const double run_s = wall.elapsed_s();
   progress.finish();
+  if (interrupted()) spdlog::info("stopped by a signal (Ctrl-C) after {} frames: writing the outputs", n_frames);
+  n_dropped += dataset->frames_dropped();
   system->finish();
   std::optional<size_t> saved_bytes;
   double save_ms = 0;
@@ -369,6 +391,8 @@ int run(const RunArgs& a) {
   j["enhancer"] = enhancer->spec();
   j["seed"] = a.seed;
   j["realtime"] = a.realtime;
+  j["live"] = live;
+  j["interrupted"] = interrupted();
   j["frames"] = n_frames;
   j["frames_dropped"] = n_dropped;
   j["frames_tracked"] = n_tracked;
@@ -493,7 +517,11 @@ int run(const RunArgs& a) {
 
 RunFn setup(CLI::App& sub) {
   auto a = std::make_shared<RunArgs>();
-  sub.add_option("--dataset", a->dataset, "Input sequence: tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE or PATH")
+  sub.add_option("--dataset", a->dataset,
+                 "Input sequence: tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE or PATH; or a live "
+                 "source: camera:N (V4L2 device N or a /dev/video path) or gst:PIPELINE (GStreamer, ending in "
+                 "appsink). Live frames are stamped at arrival, the newest is always taken (the others count as "
+                 "dropped), and Ctrl-C ends the run with every output written")
       ->required();
   sub.add_option("--config", a->config,
                  "Settings YAML (ORB-SLAM2 keys Camera.*, ORBextractor.*; our DarkSLAM.* keys). Default: the "
@@ -509,7 +537,10 @@ RunFn setup(CLI::App& sub) {
   sub.add_flag("--realtime", a->realtime,
                "Pace input to the timestamps and drop frames the tracker cannot keep up with");
   sub.add_option("--seed", a->seed, "Seed for RANSAC sampling")->capture_default_str();
-  sub.add_option("--fps", a->fps, "Frame rate for image folders (and to override video timestamps)");
+  sub.add_option("--fps", a->fps, "Frame rate for image folders (and to override video timestamps; the rate "
+                                  "asked of a camera:N)");
+  sub.add_option("--camera-size", a->camera_size, "WxH asked of a camera:N (default: the device's)")
+      ->check(CLI::Validator([](std::string& v) { return parse_size(v, nullptr); }, "WxH"));
   sub.add_option("--start-frame", a->start_frame,
                  "Begin at this frame of the dataset (0-based; earlier frames are skipped, frame numbers and "
                  "timestamps stay the dataset's)")

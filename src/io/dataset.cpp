@@ -21,6 +21,7 @@ std::string to_string(DatasetKind kind) {
     case DatasetKind::Kitti: return "kitti";
     case DatasetKind::Folder: return "folder";
     case DatasetKind::Video: return "video";
+    case DatasetKind::Live: return "live";
   }
   return "?";
 }
@@ -137,7 +138,13 @@ std::optional<DatasetKind> detect_dataset_kind(const fs::path& path) {
 }
 
 std::unique_ptr<Dataset> open_dataset(const std::string& spec, const DatasetOptions& options) {
-  if (spec.empty()) fail("empty dataset spec (expected tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE or PATH)");
+  if (spec.empty()) {
+    fail("empty dataset spec (expected tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE, camera:N, "
+         "gst:PIPELINE or PATH)");
+  }
+  // Live sources name a device or a pipeline, not a path.
+  if (spec.rfind("camera:", 0) == 0) return open_camera(spec.substr(7), options);
+  if (spec.rfind("gst:", 0) == 0) return open_gstreamer(spec.substr(4), options);
   std::string prefix, path_text = spec;
   const size_t colon = spec.find(':');
   std::error_code ec;
@@ -146,7 +153,8 @@ std::unique_ptr<Dataset> open_dataset(const std::string& spec, const DatasetOpti
     path_text = spec.substr(colon + 1);
     const bool known = prefix == "tum" || prefix == "euroc" || prefix == "kitti" || prefix == "folder" || prefix == "video";
     if (!known) {
-      fail("unknown dataset type '{}' in '{}' (expected tum, euroc, kitti, folder or video)", prefix, spec);
+      fail("unknown dataset type '{}' in '{}' (expected tum, euroc, kitti, folder, video, camera or gst)", prefix,
+           spec);
     }
   }
   const fs::path path(path_text);

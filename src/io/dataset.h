@@ -1,9 +1,10 @@
 // Image sequences as one interface: frames in timestamp order plus optional ground truth.
 //
 // Readers: TUM RGB-D (rgb.txt, groundtruth.txt), EuRoC ASL (mav0/cam0), KITTI odometry
-// (image_0/, times.txt, poses), a plain folder of images (--fps), and video files.
-// A spec is "tum:PATH", "euroc:PATH", "kitti:PATH", "folder:PATH", "video:FILE", or a bare PATH
-// whose layout is detected.
+// (image_0/, times.txt, poses), a plain folder of images (--fps), video files, and live sources:
+// a V4L2 camera or a GStreamer pipeline.
+// A spec is "tum:PATH", "euroc:PATH", "kitti:PATH", "folder:PATH", "video:FILE", "camera:N",
+// "gst:PIPELINE", or a bare PATH whose layout is detected.
 #pragma once
 
 #include <cstdint>
@@ -20,7 +21,7 @@
 
 namespace darkslam::io {
 
-enum class DatasetKind { Tum, Euroc, Kitti, Folder, Video };
+enum class DatasetKind { Tum, Euroc, Kitti, Folder, Video, Live };
 std::string to_string(DatasetKind kind);
 
 enum class ColorMode {
@@ -30,12 +31,13 @@ enum class ColorMode {
 };
 
 struct DatasetOptions {
-  double fps = 0.0;             // folder: required; video: overrides container timestamps
+  double fps = 0.0;             // folder: required; video: overrides container timestamps; camera: requested rate
   ColorMode color = ColorMode::AsIs;
   cv::Size expected_size;       // when non-empty, every frame must have this size
   // A collection of photos rather than a sequence (vocabulary training): frames may differ in
   // size (e.g. landscape and portrait photos in one folder).
   bool mixed_sizes = false;
+  cv::Size capture_size;  // camera: requested frame size (empty: the device's default)
 };
 
 struct Frame {
@@ -60,8 +62,14 @@ class Dataset {
   // Short human-readable name (the folder or file name).
   std::string name() const;
 
-  // Number of frames; for video the container's count, which may be 0 when unknown.
+  // Number of frames; for video the container's count, which may be 0 when unknown; 0 for live
+  // sources.
   virtual size_t size() const = 0;
+  // A stream (video file or live source): frames have no files of their own.
+  bool is_stream() const { return kind_ == DatasetKind::Video || kind_ == DatasetKind::Live; }
+  // Frames a live source delivered that next() skipped because the caller was busy (it always
+  // returns the newest); 0 for recorded datasets.
+  virtual size_t frames_dropped() const { return 0; }
   // Next frame in timestamp order, or nullopt at the end. Throws Error naming the file for an
   // unreadable image, a frame whose size differs from the first one, or a timestamp that does
   // not increase.
@@ -127,6 +135,12 @@ std::unique_ptr<ImageListDataset> open_euroc(const std::filesystem::path& root, 
 std::unique_ptr<ImageListDataset> open_kitti(const std::filesystem::path& root, const DatasetOptions& options);
 std::unique_ptr<ImageListDataset> open_folder(const std::filesystem::path& root, const DatasetOptions& options);
 std::unique_ptr<Dataset> open_video(const std::filesystem::path& file, const DatasetOptions& options);
+// Live sources (dataset_live.cpp): frames stamped at arrival by the system clock; next() blocks
+// until a frame newer than the last one arrives, returns nullopt when the source ends or a stop
+// was requested (common/interrupt.h). `device` is a V4L2 index ("0") or a device path
+// (/dev/video0); `pipeline` a GStreamer pipeline that ends in appsink.
+std::unique_ptr<Dataset> open_camera(const std::string& device, const DatasetOptions& options);
+std::unique_ptr<Dataset> open_gstreamer(const std::string& pipeline, const DatasetOptions& options);
 
 // True for file names with an image extension OpenCV reads (png, jpg, jpeg, bmp, tif, tiff,
 // pgm, ppm, pnm, webp), case-insensitive.

@@ -21,6 +21,11 @@ using namespace darkslam;
 using darkslam::test::run_command;
 
 namespace {
+io::DatasetOptions gray_options() {
+  io::DatasetOptions o;
+  o.color = io::ColorMode::Gray;
+  return o;
+}
 
 std::string exe() { return test::darkslam_exe().string(); }
 
@@ -85,7 +90,7 @@ const fs::path& short_sequence() {
 
 // Mean DN over all frames of a TUM folder.
 double mean_dn(const fs::path& dir) {
-  auto d = io::open_dataset(dir.string(), {.fps = 0, .color = io::ColorMode::Gray, .expected_size = {}});
+  auto d = io::open_dataset(dir.string(), gray_options());
   double sum = 0;
   size_t n = 0;
   while (auto f = d->next()) sum += cv::mean(f->image)[0], ++n;
@@ -130,8 +135,8 @@ TEST(SimulateAgreement, DarkPresetMeanDnWithinTwoPercentOfReference) {
 TEST(SimulateAgreement, DarkPresetPhotonTransferSlopeWithinFivePercentOfOneOverK) {
   DARKSLAM_REQUIRE_SHARED();
   const fs::path ours = simulated("dark-ptc", "--preset dark", agreement_subset());
-  auto src = io::open_dataset(agreement_subset().string(), {.fps = 0, .color = io::ColorMode::Gray, .expected_size = {}});
-  auto out = io::open_dataset(ours.string(), {.fps = 0, .color = io::ColorMode::Gray, .expected_size = {}});
+  auto src = io::open_dataset(agreement_subset().string(), gray_options());
+  auto out = io::open_dataset(ours.string(), gray_options());
   std::vector<double> sum(256, 0), sum2(256, 0), count(256, 0);
   while (auto s = src->next()) {
     auto o = out->next();

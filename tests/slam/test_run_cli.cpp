@@ -1,6 +1,8 @@
 // darkslam run end to end: outputs, their consistency, and bad input.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -188,6 +190,68 @@ TEST(RunCli, FastTurnNearAWallKeepsTracking) {
   EXPECT_GE(j["frames_tracked"].get<int>(), 660) << "of 720, initialized by frame 60";
 }
 
+// A live source: GStreamer plays fr1_rpy's first 120 frames at the camera's 30 Hz (multifilesrc
+// reads numbered names, so the test links them so) and `darkslam run` tracks them as they
+// arrive. Timestamps are the arrival times; every frame delivered is either tracked or counted
+// as dropped.
+TEST(RunCli, TracksALiveGStreamerSource) {
+  DARKSLAM_REQUIRE_SHARED();
+  test::TempDir dir;
+  fs::create_directories(dir / "frames");
+  std::ifstream list(tum() + "/rgb.txt");
+  std::string line;
+  int n = 0;
+  while (n < 120 && std::getline(list, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream in(line);
+    std::string t, rel;
+    in >> t >> rel;
+    fs::create_symlink(fs::path(tum()) / rel, dir / "frames" / fmt::format("{:06d}.png", n++));
+  }
+  const std::string pipeline = "multifilesrc location=" + (dir / "frames").string() +
+                               "/%06d.png index=0 stop-index=119 caps=image/png,framerate=30/1 ! pngdec ! "
+                               "videoconvert ! video/x-raw,format=GRAY8 ! appsink sync=true";
+  const auto before = std::chrono::system_clock::now();
+  const auto r = test::run_command(exe() + " run --dataset 'gst:" + pipeline + "' --config " + tum() +
+                                   "/camera.yaml -q --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+  EXPECT_TRUE(j["live"].get<bool>());
+  EXPECT_FALSE(j["interrupted"].get<bool>());
+  EXPECT_EQ(j["frames"].get<int>() + j["frames_dropped"].get<int>(), 120) << j.dump();
+  EXPECT_GE(j["frames_tracked"].get<int>(), 40) << "initialized in the first second\n" << r.output;
+  const auto trajectory = io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum);
+  ASSERT_FALSE(trajectory.empty());
+  const int64_t before_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(before.time_since_epoch()).count();
+  EXPECT_GT(trajectory.front().t_ns, before_ns) << "stamped at arrival";
+  EXPECT_LT(trajectory.back().t_ns - trajectory.front().t_ns, int64_t{60} * 1'000'000'000);
+}
+
+// Ctrl-C ends a live run (an endless test source) with every output written and exit code 0.
+TEST(RunCli, CtrlCEndsALiveRunWithEveryOutputWritten) {
+  test::TempDir dir;
+  test::write_file(dir / "camera.yaml", "%YAML:1.0\nCamera.fx: 300\nCamera.fy: 300\nCamera.cx: 159.5\n"
+                                        "Camera.cy: 119.5\nCamera.width: 320\nCamera.height: 240\nCamera.fps: 30\n");
+  test::write_file(dir / "run.sh",
+                   exe() + " run --dataset 'gst:videotestsrc is-live=true pattern=ball ! "
+                           "video/x-raw,width=320,height=240,framerate=30/1 ! videoconvert ! "
+                           "video/x-raw,format=GRAY8 ! appsink' --config " + (dir / "camera.yaml").string() +
+                       " -q --out " + (dir / "out").string() + " &\npid=$!\nsleep 3\nkill -INT $pid\nwait $pid\n");
+  const auto r = test::run_command("sh " + (dir / "run.sh").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("stopped by a signal (Ctrl-C)"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+  EXPECT_TRUE(j["interrupted"].get<bool>());
+  EXPECT_GT(j["frames"].get<int>(), 10) << j.dump();
+  for (const char* f : {"trajectory.txt", "states.txt", "diagnostics.txt", "keyframes.txt"}) {
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  }
+  for (const auto& e : fs::directory_iterator(dir / "out")) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  }
+}
+
 TEST(RunCli, BadInputIsAClearError) {
   test::TempDir dir;
   auto r = test::run_command(exe() + " run --dataset /no/such/seq --out " + (dir / "o").string());
@@ -200,6 +264,13 @@ TEST(RunCli, BadInputIsAClearError) {
 
   r = test::run_command(exe() + " run --dataset x --out y --frobnicate");
   EXPECT_EQ(r.exit_code, 2) << r.output;
+
+  r = test::run_command(exe() + " run --dataset camera:97 --out " + (dir / "o").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("cannot open camera 97 (V4L2)"), std::string::npos) << r.output;
+  r = test::run_command(exe() + " run --dataset camera:0 --camera-size 640 --out " + (dir / "o").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--camera-size expects WxH"), std::string::npos) << r.output;
 
   if (test::shared_dir().empty()) GTEST_SKIP() << "../shared not found; skipping the cases that need a dataset";
   r = test::run_command(exe() + " run --dataset " + tum() + " --enhancer sepia --out " + (dir / "o").string());
