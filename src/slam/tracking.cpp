@@ -171,12 +171,6 @@ TrackOutcome Tracking::track(Frame frame) {
         lost_map_ = small_map ? nullptr : map_;
         start_new_map(small_map ? "lost with a map of 5 keyframes or fewer"
                                 : fmt::format("no relocalization in {:.2f} s of usable frames", lost_s));
-        // This frame has tracking's features; the next one is extracted with the
-        // initialization's (twice as many) and becomes the new map's reference.
-        out.state = state_;
-        out.map_id = map_->id();
-        out.note = "new map: its reference is the next frame, with the initialization's features";
-        return out;
       } else {
         out.state = state_;
         out.map_id = map_->id();

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 
@@ -47,14 +46,4 @@ TEST(Relocalization, ARepeatedChartAfterABlackoutIsNotTakenForThePlace) {
   EXPECT_GE(e.matched, 250u) << r.output;
   // The refusals are said, with their reason.
   EXPECT_NE(r.output.find("not confirmed by the local map"), std::string::npos) << r.output;
-  // The new map's reference is a frame extracted for initialization (twice tracking's
-  // features), not the frame that found the old map lost (measured: 1000 keypoints before).
-  const auto number_after = [&r](const std::string& text, size_t from) {
-    const size_t at = r.output.find(text, from);
-    return at == std::string::npos ? -1 : std::atoi(r.output.c_str() + at + text.size());
-  };
-  const size_t new_map = r.output.find("tracking: new map 1");
-  ASSERT_NE(new_map, std::string::npos) << r.output;
-  EXPECT_GT(number_after("reference frame set (", new_map), number_after("ORB extractor: ", 0))
-      << r.output.substr(new_map, 2000);
 }
