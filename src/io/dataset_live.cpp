@@ -132,8 +132,9 @@ std::unique_ptr<Dataset> open_gstreamer(const std::string& pipeline, const Datas
   }
   cv::VideoCapture capture;
   if (!capture.open(pipeline, cv::CAP_GSTREAMER) || !capture.isOpened()) {
-    fail("cannot open the GStreamer pipeline \"{}\" (a missing element or plugin? try it with gst-launch-1.0, "
-         "appsink replaced by fakesink)",
+    fail("cannot open the GStreamer pipeline \"{}\": an unknown element, a missing plugin, or a pixel format "
+         "OpenCV cannot read (GRAY8, GRAY16_LE, BGR, RGB, I420, NV12 and others are; end with videoconvert ! "
+         "video/x-raw,format=GRAY8 ! appsink); try it with gst-launch-1.0, appsink replaced by fakesink",
          pipeline);
   }
   return std::make_unique<LiveDataset>("gst:" + pipeline, std::move(capture), options);

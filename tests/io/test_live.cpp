@@ -93,4 +93,6 @@ TEST(LiveSource, BadSourcesAreClearErrors) {
   EXPECT_NE(no_element.find("cannot open the GStreamer pipeline \"nosuchelement ! appsink\""), std::string::npos)
       << no_element;
   EXPECT_NE(message("gst:videotestsrc ! fakesink").find("must end in appsink"), std::string::npos);
+  const std::string format = message("gst:videotestsrc num-buffers=5 ! video/x-raw,format=Y444_16LE ! appsink");
+  EXPECT_NE(format.find("a pixel format OpenCV cannot read"), std::string::npos) << format;
 }
