@@ -13,6 +13,7 @@
 
 #include "command.h"
 #include "common/error.h"
+#include "common/interrupt.h"
 #include "common/progress.h"
 #include "common/stats.h"
 #include "common/timer.h"
@@ -106,7 +107,9 @@ int run_enhance(const EnhanceArgs& args) {
     return 0;
   }
 
-  // A dataset: frames in order, written in its layout.
+  // A dataset: frames in order, written in its layout (a live source as a TUM layout, so that
+  // enhance --enhancer none records a camera). Ctrl-C ends it with what was read written.
+  install_interrupt_handler();
   auto dataset = io::open_dataset(args.in);
   io::DatasetWriter writer(*dataset, args.out);
   Progress progress("enhance", dataset->size());
@@ -115,7 +118,9 @@ int run_enhance(const EnhanceArgs& args) {
   // Flicker: mean absolute change of the output's mean brightness from one frame to the next
   // (on a static scene, what the method adds to the light's own changes).
   double previous_mean = -1, flicker_sum = 0;
-  while (auto frame = dataset->next()) {
+  while (!interrupted()) {
+    auto frame = dataset->next();
+    if (!frame) break;
     Stopwatch t;
     enhancer->apply_at(frame->image, frame->t_ns, out);
     enhance_ms.push_back(t.elapsed_ms());

@@ -13,7 +13,7 @@ namespace darkslam::io {
 DatasetWriter::DatasetWriter(const Dataset& source, const fs::path& out_dir)
     : source_(source),
       out_dir_(out_dir),
-      output_kind_(source.kind() == DatasetKind::Video ? DatasetKind::Tum : source.kind()) {
+      output_kind_(source.is_stream() ? DatasetKind::Tum : source.kind()) {
   std::error_code ec;
   if (fs::exists(out_dir, ec) && fs::exists(source.root(), ec) && fs::equivalent(out_dir, source.root(), ec)) {
     fail("output folder {} is the input dataset itself; choose another --out", out_dir.string());
@@ -23,7 +23,7 @@ DatasetWriter::DatasetWriter(const Dataset& source, const fs::path& out_dir)
 
 void DatasetWriter::write(const Frame& frame, const cv::Mat& image) {
   fs::path rel;
-  if (source_.kind() == DatasetKind::Video) {
+  if (source_.is_stream()) {
     rel = fs::path("rgb") / fmt::format("{:06d}.png", frame.index);
     written_.emplace_back(frame.t_ns, rel.string());
   } else {
@@ -33,8 +33,9 @@ void DatasetWriter::write(const Frame& frame, const cv::Mat& image) {
 }
 
 void DatasetWriter::finish() {
-  if (source_.kind() == DatasetKind::Video) {
-    std::string list = fmt::format("# color images\n# from video {}\n# timestamp filename\n", source_.root().string());
+  if (source_.is_stream()) {
+    std::string list = fmt::format("# color images\n# from {} {}\n# timestamp filename\n", to_string(source_.kind()),
+                                   source_.root().string());
     for (const auto& [t_ns, rel] : written_) list += fmt::format("{} {}\n", format_seconds(t_ns), rel);
     write_text_atomic(out_dir_ / "rgb.txt", list);
     return;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "enhance/enhancer.h"
+#include "io/dataset.h"
 #include "io/text.h"
 #include "support/test_support.h"
 
@@ -78,6 +79,28 @@ TEST(EnhanceCli, TumDatasetKeepsItsLayout) {
                                        cv::IMREAD_UNCHANGED);
     ASSERT_FALSE(written.empty());
     EXPECT_EQ(cv::norm(written, enhanced("clahe:clip=3+denoise=bilateral", frame(i)), cv::NORM_INF), 0);
+  }
+}
+
+// A live source is written as a TUM layout, so `enhance --enhancer none` records a camera; an
+// endless one (a test pattern) is stopped with Ctrl-C and what was read is all written.
+TEST(EnhanceCli, RecordsALiveSourceUntilCtrlC) {
+  test::TempDir dir;
+  test::write_file(dir / "record.sh",
+                   exe() + " enhance --enhancer none --in 'gst:videotestsrc is-live=true pattern=ball ! "
+                           "video/x-raw,width=64,height=48,framerate=30/1 ! videoconvert ! "
+                           "video/x-raw,format=GRAY8 ! appsink' --out " + (dir / "rec").string() +
+                       " &\npid=$!\nsleep 2\nkill -INT $pid\nwait $pid\n");
+  const auto r = test::run_command("sh " + (dir / "record.sh").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto recorded = io::open_dataset((dir / "rec").string());
+  EXPECT_EQ(recorded->kind(), io::DatasetKind::Tum);
+  EXPECT_GT(recorded->size(), 10u) << r.output;
+  int64_t last_t_ns = 0;
+  while (auto f = recorded->next()) {
+    EXPECT_EQ(f->image.size(), cv::Size(64, 48));
+    EXPECT_GT(f->t_ns, last_t_ns);
+    last_t_ns = f->t_ns;
   }
 }
 
