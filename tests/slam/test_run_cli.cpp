@@ -219,7 +219,9 @@ TEST(RunCli, TracksALiveGStreamerSource) {
   EXPECT_TRUE(j["live"].get<bool>());
   EXPECT_FALSE(j["interrupted"].get<bool>());
   EXPECT_EQ(j["frames"].get<int>() + j["frames_dropped"].get<int>(), 120) << j.dump();
-  EXPECT_GE(j["frames_tracked"].get<int>(), 40) << "initialized in the first second\n" << r.output;
+  // Measured: 101 of 120 tracked on a quiet machine, 57 of 113 taken with both cores busy
+  // beside it (two `yes` processes).
+  EXPECT_GE(j["frames_tracked"].get<int>(), 30) << "initialized in the first two seconds\n" << r.output;
   const auto trajectory = io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum);
   ASSERT_FALSE(trajectory.empty());
   const int64_t before_ns =
