@@ -1,0 +1,81 @@
+// Local bundle adjustment at the size local mapping solves in the rendered room (docs/benchmarks.md,
+// "The outward gaze in the corners": 87 ms median, p95 330 ms in a threaded run): K keyframes
+// along a 2 m arc looking at points 1-4 m away, the first 5 fixed (the window's boundary), each
+// point seen by about 5 keyframes with 1 px noise, poses and points perturbed, 5 % wrong matches.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "optimize/bundle_adjuster.h"
+
+using namespace darkslam;
+using namespace darkslam::optimize;
+
+namespace {
+
+struct Problem {
+  std::vector<BAKeyframe> keyframes;
+  std::vector<BAPoint> points;
+  std::vector<BAObservation> obs;
+};
+
+Problem make_problem(int n_keyframes, int n_points) {
+  const PinholeIntrinsics k{525, 525, 319.5, 239.5};
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> px_noise(0, 1), pose_noise(0, 0.01);
+  Problem p;
+  std::vector<SE3> truth;
+  for (int i = 0; i < n_keyframes; ++i) {
+    const double a = 0.6 * i / n_keyframes;  // yaw along the arc
+    const Quat q(Eigen::AngleAxisd(a, Vec3::UnitY()));
+    const Vec3 c(2.0 * i / n_keyframes, 0, 0);
+    const SE3 T_w_c(q, c);
+    truth.push_back(T_w_c.inverse());
+  }
+  for (int j = 0; j < n_points; ++j) {
+    const int anchor = j % n_keyframes;
+    const Vec3 p_c(1.5 * u(rng), 1.0 * u(rng), 2.5 + 1.5 * u(rng));
+    const Vec3 p_w = truth[static_cast<size_t>(anchor)].inverse() * p_c;
+    const size_t index = p.points.size();
+    p.points.push_back({p_w + Vec3(0.02 * u(rng), 0.02 * u(rng), 0.05 * u(rng))});
+    for (int i = std::max(0, anchor - 2); i <= std::min(n_keyframes - 1, anchor + 2); ++i) {
+      const Vec3 c = truth[static_cast<size_t>(i)] * p_w;
+      if (c.z() <= 0.1) continue;
+      Vec2 uv(k.fx * c.x() / c.z() + k.cx + px_noise(rng), k.fy * c.y() / c.z() + k.cy + px_noise(rng));
+      if (j % 20 == 0) uv += Vec2(30, -20);
+      p.obs.push_back({static_cast<size_t>(i), index, uv, 1.0});
+    }
+  }
+  for (int i = 0; i < n_keyframes; ++i) {
+    const bool fixed = i < 5;
+    SE3 T = truth[static_cast<size_t>(i)];
+    if (!fixed) {
+      const Quat dq(Eigen::AngleAxisd(pose_noise(rng), Vec3(u(rng), u(rng), u(rng)).normalized()));
+      T = SE3(dq * T.quat(), T.translation() + Vec3(pose_noise(rng), pose_noise(rng), pose_noise(rng)));
+    }
+    p.keyframes.push_back({T, fixed});
+  }
+  return p;
+}
+
+void BM_LocalBundleAdjustment(benchmark::State& state) {
+  const Problem base = make_problem(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const PinholeIntrinsics k{525, 525, 319.5, 239.5};
+  for (auto _ : state) {
+    state.PauseTiming();
+    Problem p = base;
+    state.ResumeTiming();
+    const BAResult r = bundle_adjust(p.keyframes, p.points, p.obs, k);
+    benchmark::DoNotOptimize(r.final_rms_px);
+  }
+  state.counters["observations"] = static_cast<double>(base.obs.size());
+}
+
+}  // namespace
+
+BENCHMARK(BM_LocalBundleAdjustment)->Args({20, 3000})->Args({10, 1500})->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
