@@ -351,6 +351,8 @@ int run(const RunArgs& a) {
   progress.finish();
   if (interrupted()) spdlog::info("stopped by a signal (Ctrl-C) after {} frames: writing the outputs", n_frames);
   n_dropped += dataset->frames_dropped();
+  const std::string dataset_root = dataset->root().string();
+  dataset.reset();  // a live source stops reading before the final bundle adjustment
   system->finish();
   std::optional<size_t> saved_bytes;
   double save_ms = 0;
@@ -387,7 +389,7 @@ int run(const RunArgs& a) {
   const auto ms = system->mapping_stats();
   const auto ls = system->loop_stats();
   nlohmann::json j;
-  j["dataset"] = dataset->root().string();
+  j["dataset"] = dataset_root;
   j["enhancer"] = enhancer->spec();
   j["seed"] = a.seed;
   j["realtime"] = a.realtime;

@@ -5,6 +5,7 @@
 // robot's camera driver drops them), instead of queueing up and falling ever further behind.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <mutex>

@@ -201,14 +201,7 @@ TEST(AutoEnhancer, BlackFramesKeepTheParameters) {
 }
 
 TEST(AutoEnhancer, BadParametersNameTheParameter) {
-  auto message = [](const std::string& spec) {
-    try {
-      make_enhancer(spec);
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  auto message = [](const std::string& spec) { return test::error_message([&] { make_enhancer(spec); }); };
   EXPECT_NE(message("auto:target=2").find("parameter target of auto"), std::string::npos) << message("auto:target=2");
   EXPECT_NE(message("auto:tau=-1").find("parameter tau"), std::string::npos);
   EXPECT_NE(message("auto:denoise=median").find("one of bilateral, none"), std::string::npos);

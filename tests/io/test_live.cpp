@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "common/interrupt.h"
 #include "io/dataset.h"
+#include "support/test_support.h"
 
 using namespace darkslam;
 using namespace darkslam::io;
@@ -79,14 +80,7 @@ TEST(LiveSource, AStopRequestEndsAnEndlessSource) {
 }
 
 TEST(LiveSource, BadSourcesAreClearErrors) {
-  auto message = [](const std::string& spec) {
-    try {
-      open_dataset(spec);
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("(no error)");
-  };
+  auto message = [](const std::string& spec) { return test::error_message([&] { open_dataset(spec); }); };
   EXPECT_NE(message("camera:97").find("cannot open camera 97 (V4L2)"), std::string::npos) << message("camera:97");
   EXPECT_NE(message("camera:").find("needs a device"), std::string::npos);
   const std::string no_element = message("gst:nosuchelement ! appsink");

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <string>
 
+#include "common/error.h"
+
 namespace darkslam::test {
 
 // ../shared beside the repository (or $DARKSLAM_SHARED); empty path when absent.
@@ -38,6 +40,17 @@ class TempDir {
 
 // Writes `text` to `file` (creating parent folders).
 void write_file(const std::filesystem::path& file, const std::string& text);
+
+// The message of the darkslam::Error that f() throws, or "(no error)" when it throws none.
+template <typename F>
+std::string error_message(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
 
 // Result of running a command line through the shell.
 struct CommandResult {
