@@ -14,25 +14,41 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(DARKSLAM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DARKSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(DARKSLAM_WERROR "Treat warnings as errors" OFF)
+option(DARKSLAM_BUILD_PYTHON "Build the Python module darkslam (needs pybind11-dev and python3-dev)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
+include(GNUInstallDirs)
+# Every module is also linked into the shared library libdarkslam.so (src/api/).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
 include(cmake/darkslam.cmake)
 darkslam_find_dependencies()
 
 # Modules, bottom-up (arrows point down only; see ../shared/DESIGN.md).
 # A folder that does not exist yet is simply skipped, so later work only adds folders.
-set(DARKSLAM_MODULES common io geometry enhance feature place eval sim bench optimize map slam)
+set(DARKSLAM_MODULES common io geometry enhance feature place eval sim bench optimize map slam pipeline)
 foreach(module IN LISTS DARKSLAM_MODULES)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/CMakeLists.txt")
     add_subdirectory(src/${module})
   endif()
 endforeach()
 
+add_subdirectory(src/api)
 add_subdirectory(apps/darkslam)
+if(DARKSLAM_BUILD_PYTHON)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.10 CONFIG)
+  if(pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "pybind11 not found: no Python module (scripts/install-deps installs pybind11-dev)")
+  endif()
+endif()
+include(cmake/install.cmake)
 
 if(DARKSLAM_BUILD_TESTS)
   enable_testing()

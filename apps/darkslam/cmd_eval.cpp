@@ -8,6 +8,7 @@
 #include "command.h"
 #include "common/error.h"
 #include "eval/evaluate.h"
+#include "eval/evaluate_files.h"
 #include "eval/plot.h"
 #include "eval/report.h"
 #include "eval/tracking_states.h"
@@ -42,29 +43,16 @@ int run_eval(const EvalArgs& a) {
   o.cr.aoe_threshold_deg = a.aoe_threshold;
   o.cr.max_pose_interval_s = a.max_pose_interval;
 
-  std::vector<int64_t> frame_times;
-  if (!a.frames.empty()) frame_times = eval::read_frame_times(a.frames);
-  if (!a.dataset.empty()) frame_times = eval::dataset_frame_times(a.dataset);
-  if (!frame_times.empty()) o.frames = eval::TimeSpan{frame_times.front(), frame_times.back()};
-
-  std::optional<io::TrajectoryFormat> format;
-  if (!a.format.empty()) format = io::parse_trajectory_format(a.format);
-  const std::vector<int64_t>* kitti_times = frame_times.empty() ? nullptr : &frame_times;
-  size_t est_nan = 0, gt_nan = 0;
-  const io::Trajectory est = eval::read_trajectory_for_eval(a.est, format, false, kitti_times, &est_nan);
-  const io::Trajectory gt = eval::read_trajectory_for_eval(a.gt, format, true, kitti_times, &gt_nan);
-
-  const eval::EvalResult r = eval::evaluate(est, gt, o);
+  eval::EvalFiles files{a.est, a.gt, a.frames, a.dataset, a.format, a.states};
+  const eval::EvalFileResult f = eval::evaluate_files(files, o);
+  const eval::EvalResult& r = f.result;
+  o = f.options;
   std::printf("estimate:     %s%s\nground truth: %s%s\n", a.est.c_str(),
-              est_nan ? fmt::format(" ({} NaN poses skipped)", est_nan).c_str() : "", a.gt.c_str(),
-              gt_nan ? fmt::format(" ({} NaN poses skipped)", gt_nan).c_str() : "");
+              f.est_nan ? fmt::format(" ({} NaN poses skipped)", f.est_nan).c_str() : "", a.gt.c_str(),
+              f.gt_nan ? fmt::format(" ({} NaN poses skipped)", f.gt_nan).c_str() : "");
   std::fputs(eval::format_table(r, o).c_str(), stdout);
-  nlohmann::ordered_json json = eval::to_json(r, o);
-  if (!a.states.empty()) {
-    const eval::TrackingSummary tracking = eval::summarize_states(io::read_state_log(a.states));
-    std::fputs(eval::format_tracking(tracking).c_str(), stdout);
-    json["tracking"] = eval::to_json(tracking);
-  }
+  if (f.tracking) std::fputs(eval::format_tracking(*f.tracking).c_str(), stdout);
+  const nlohmann::ordered_json& json = f.json;
 
   if (!a.json.empty()) {
     io::write_text_atomic(a.json, json.dump(2) + "\n");
@@ -73,7 +61,7 @@ int run_eval(const EvalArgs& a) {
   if (!a.plot.empty()) {
     const std::string title = fmt::format("{}: ATE RMSE {:.4f} m, CR {:.3f}", fs::path(a.est).filename().string(),
                                           r.ate_m.rmse, r.cr.cr);
-    eval::write_plot(a.plot, eval::plot_input(est, gt, r, o, title));
+    eval::write_plot(a.plot, eval::plot_input(f.est, f.gt, r, o, title));
     std::printf("wrote %s\n", a.plot.c_str());
   }
   std::fflush(stdout);

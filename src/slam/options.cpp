@@ -73,13 +73,11 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 std::string SlamOptions::describe() const {
   return fmt::format(
       "{}\ninit: {}x features, frames with more than {} keypoints, matches for 5% of the reference's keypoints within [{}, {}], {} RANSAC iterations, {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
-      "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz, {}; lost: {}{}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
+      "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz; lost: {}{}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
       "vocabulary: {}; loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
       extractor.describe(), init_features_factor, init_min_keypoints, two_view.min_triangulated, two_view.min_matches,
       two_view.ransac_iterations, two_view.min_parallax_deg, two_view.min_triangulated, init_min_map_points,
       init_search_window, init_max_frames, min_inliers_tracking, min_inliers_motion, keyframe_ref_ratio, frame_rate_hz,
-      pace_while_mapping && local_mapping_thread ? "frames at their timestamps' pace while mapping is busy"
-                                                 : "frames as they come",
       relocalize ? "relocalize" : "no relocalization",
       !relocalize ? std::string()
                   : (relocalize_speed_factor > 0

@@ -53,12 +53,6 @@ struct SlamOptions {
   // with a few cm of baseline, and at that angle nothing in the new view gets triangulated.
   double triangulation_min_parallax_deg = 0.57;
   bool local_mapping_thread = true;  // false: mapping runs inline (deterministic, for tests)
-  // Offline runs take frames as fast as the tracker goes. While local mapping works on a
-  // keyframe, tracking instead takes them at their timestamps' pace (frame k no earlier than
-  // the keyframe's insertion + t_k - t_keyframe, sooner once mapping is done), as they would
-  // arrive from a camera: mapping gets the time per frame it would get live, not a starved
-  // fraction of it. Off with --realtime (frames are paced to the clock anyway) and inline.
-  bool pace_while_mapping = true;
 
   uint64_t seed = 0;                 // RANSAC sampling
   // Bag-of-words vocabulary (DarkSLAM.vocabulary): empty = default_vocabulary_path(),

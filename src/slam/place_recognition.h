@@ -21,8 +21,9 @@ struct BowData {
 };
 
 // The vocabulary to use when none is named: $DARKSLAM_VOCAB, else the one shipped in the
-// repository (data/vocab/darkslam_k10_L5.dsv, looked up beside the executable's build tree and
-// under the working directory). Empty when none is found.
+// repository (data/vocab/darkslam_k10_L5.dsv, looked up from the binary this code is linked
+// into: a build tree's data/vocab, an install tree's share/darkslam/vocab, the install prefix
+// configured; then under the working directory). Empty when none is found.
 std::filesystem::path default_vocabulary_path();
 
 BowData compute_bow(const place::Vocabulary& vocabulary, const cv::Mat& descriptors);

@@ -78,15 +78,12 @@ ExtractedFrame System::extract(const cv::Mat& gray, size_t index, bool for_initi
 
 FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index, ExtractedFrame extracted) {
   FrameResult r;
-  Stopwatch clock;
-  tracking_->pace_to_mapping(t_ns);
-  r.pace_ms = clock.elapsed_ms();
   if (!extracted.features || extracted.for_initialization != initializing()) {
     extracted = extract(gray, index, initializing());
   }
   r.n_keypoints = extracted.features->size();
   r.extract_ms = extracted.extract_ms;
-  clock.restart();
+  Stopwatch clock;
   auto features = std::move(extracted.features);
   r.outcome = tracking_->track(Frame(index, t_ns, std::move(features)));
   if (r.outcome.state == io::TrackingState::Ok && r.outcome.T_c_w) {
@@ -251,6 +248,20 @@ MapSummary System::current_map() const {
   const auto& m = tracking_->map();
   std::lock_guard lock(m->mutex());
   return {m->id(), m->n_keyframes(), m->n_points()};
+}
+
+std::vector<MapPointView> System::map_points(std::optional<int> map_id) const {
+  const int id = map_id.value_or(tracking_->map()->id());
+  std::vector<MapPointView> points;
+  for (const auto& m : tracking_->maps()) {
+    if (m->id() != id) continue;
+    std::lock_guard lock(m->mutex());
+    for (const auto& [point_id, p] : m->points()) {
+      if (!p->bad()) points.push_back({point_id, p->position(), p->n_observations()});
+    }
+  }
+  std::sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  return points;
 }
 
 }  // namespace darkslam::slam

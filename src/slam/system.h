@@ -3,6 +3,7 @@
 // apps/darkslam/cmd_run.cpp), so each stage is timed on its own.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <optional>
 
@@ -26,7 +27,6 @@ struct FrameResult {
   size_t n_keypoints = 0;
   double extract_ms = 0;
   double track_ms = 0;
-  double pace_ms = 0;  // waited for local mapping before the frame (offline pacing), not frame time
 };
 
 // A frame's ORB features, extracted ahead of tracking (System::extract): with the extractor
@@ -35,6 +35,13 @@ struct ExtractedFrame {
   std::shared_ptr<const feature::FrameFeatures> features;
   bool for_initialization = false;
   double extract_ms = 0;
+};
+
+// One map point as readers see it.
+struct MapPointView {
+  uint64_t id = 0;
+  Vec3 p_w;              // position in the map's frame
+  int observations = 0;  // keyframes that see it
 };
 
 struct MapSummary {
@@ -67,6 +74,13 @@ class System {
   FrameResult process(const cv::Mat& gray, int64_t t_ns, size_t index, ExtractedFrame extracted);
   // Whether the next frame needs the initialization extractor (the tracker is not initialized).
   bool initializing() const { return tracking_->initializing(); }
+  // Whether local mapping would take a keyframe now (it is idle and not paused), and waiting for
+  // that until `deadline` (false: still busy; at once without a mapping thread). For drivers
+  // that pace offline frames to mapping (pipeline::MappingPacer).
+  bool mapping_accepts_keyframes() const { return mapping_->accepts_keyframes(); }
+  bool wait_mapping_accepts_keyframes(std::chrono::steady_clock::time_point deadline) {
+    return mapping_->wait_accepts_keyframes(deadline);
+  }
   // Extracts a frame's features (checks its size and type). Touches only the extractors: may run
   // on one other thread at a time while process() tracks the previous frame, but not while
   // process() extracts (that is, join it before calling process for its frame).
@@ -106,6 +120,8 @@ class System {
   // The same with the refinement chosen here (false: recomposed poses only).
   io::Trajectory frame_trajectory(std::optional<int> map_id, bool refine) const;
   MapSummary current_map() const;
+  // The points of map `map_id` (default: the current map) in id order, copied under its lock.
+  std::vector<MapPointView> map_points(std::optional<int> map_id = std::nullopt) const;
   size_t n_maps() const { return tracking_->maps().size(); }
   MappingStats mapping_stats() const { return mapping_->stats(); }
   // Whether loops are closed (option on and a vocabulary loaded), and what it did.

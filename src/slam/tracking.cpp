@@ -376,7 +376,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
       map_->add_point(p);
     }
   }
-  insert_keyframes({kf0, kf1}, frame.t_ns);
+  insert_keyframes({kf0, kf1});
 
   frame.T_c_w = kf1->T_c_w();
   frame.clear_matches();
@@ -627,21 +627,11 @@ void Tracking::create_keyframe(Frame& frame) {
   frame.reference_keyframe = kf;
   last_kf_ = kf;
   last_kf_frame_ = frame.index;
-  insert_keyframes({kf}, frame.t_ns);
+  insert_keyframes({kf});
 }
 
-void Tracking::insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs, int64_t t_ns) {
+void Tracking::insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs) {
   for (const map::KeyFramePtr& kf : kfs) mapping_.insert_keyframe(kf);
-  if (options_.pace_while_mapping) mapping_since_ = Insertion{std::chrono::steady_clock::now(), t_ns};
-}
-
-void Tracking::pace_to_mapping(int64_t t_ns) {
-  if (!mapping_since_) return;
-  if (t_ns > mapping_since_->t_ns) {
-    const auto due = mapping_since_->wall + std::chrono::nanoseconds(t_ns - mapping_since_->t_ns);
-    if (!mapping_.wait_accepts_keyframes(due)) return;  // still busy: go on, as a live run would
-  }
-  if (mapping_.accepts_keyframes()) mapping_since_.reset();
 }
 
 bool Tracking::ensure_bow(Frame& frame) const {

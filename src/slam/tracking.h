@@ -59,9 +59,6 @@ class Tracking {
 
   // True while the next frame should be extracted with the initialization extractor.
   bool initializing() const { return state_ == io::TrackingState::NotInitialized; }
-  // pace_while_mapping: before the frame stamped t_ns, waits until local mapping is idle or
-  // the frame is due (see SlamOptions); at once otherwise.
-  void pace_to_mapping(int64_t t_ns);
   TrackOutcome track(Frame frame);
 
   // Starts in a loaded map instead of an empty one (before the first frame): tracking begins
@@ -100,8 +97,8 @@ class Tracking {
   int optimize_and_discard(Frame& frame, bool map_locked);
   bool need_new_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);
-  // Hands keyframes to local mapping and notes when (for pace_while_mapping).
-  void insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs, int64_t t_ns);
+  // Hands keyframes to local mapping.
+  void insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs);
 
   void start_new_map(const std::string& why);
   // While a new map started after a loss has not initialized, every frame is also relocalized
@@ -141,11 +138,6 @@ class Tracking {
   map::KeyFramePtr reference_kf_;
   map::KeyFramePtr last_kf_;
   size_t last_kf_frame_ = 0;
-  struct Insertion {
-    std::chrono::steady_clock::time_point wall;
-    int64_t t_ns;
-  };
-  std::optional<Insertion> mapping_since_;  // the last keyframe handed to a busy mapping
   std::vector<map::KeyFramePtr> local_kfs_;
   std::vector<map::MapPointPtr> local_points_;
   int lost_frames_ = 0;

@@ -1,0 +1,226 @@
+// The public API (include/darkslam/darkslam.h) over the run pipeline (src/pipeline/): the same
+// Frontend and Recorder that `darkslam run` drives, one frame per track() call.
+#include "darkslam/darkslam.h"
+
+#include "common/error.h"
+#include "common/timer.h"
+#include "enhance/enhancer.h"
+#include "eval/evaluate_files.h"
+#include "io/atomic_file.h"
+#include "io/dataset.h"
+#include "io/settings.h"
+#include "io/state_log.h"
+#include "pipeline/frontend.h"
+#include "pipeline/recorder.h"
+
+namespace darkslam {
+namespace {
+
+TrackingState public_state(io::TrackingState s) {
+  switch (s) {
+    case io::TrackingState::NotInitialized: return TrackingState::NotInitialized;
+    case io::TrackingState::Ok: return TrackingState::Ok;
+    case io::TrackingState::Lost: return TrackingState::Lost;
+    case io::TrackingState::RotationOnly: return TrackingState::RotationOnly;
+  }
+  return TrackingState::NotInitialized;
+}
+
+std::vector<StampedPose> public_poses(const io::Trajectory& t) {
+  std::vector<StampedPose> out;
+  out.reserve(t.size());
+  for (const auto& p : t) out.push_back({p.t_ns, p.T_w_c.matrix()});
+  return out;
+}
+
+pipeline::FrontendOptions frontend_options(const Options& o) {
+  pipeline::FrontendOptions f;
+  f.enhancer = o.enhancer;
+  f.models = o.models;
+  f.vocabulary = o.vocabulary;
+  f.seed = o.seed;
+  f.mapping_thread = o.mapping_thread;
+  f.loop_closing = o.loop_closing;
+  f.load_map = o.load_map;
+  f.localize_only = o.localize_only;
+  return f;
+}
+
+io::CameraParams settings_camera(const io::Settings& settings, const std::string& file) {
+  const auto cam = settings.camera();
+  if (!cam) fail("{}: no camera intrinsics (expected Camera.fx, Camera.fy, Camera.cx, Camera.cy)", file);
+  return *cam;
+}
+
+}  // namespace
+
+std::string version() { return DARKSLAM_VERSION; }
+
+std::string to_string(TrackingState state) {
+  switch (state) {
+    case TrackingState::NotInitialized: return io::to_string(io::TrackingState::NotInitialized);
+    case TrackingState::Ok: return io::to_string(io::TrackingState::Ok);
+    case TrackingState::Lost: return io::to_string(io::TrackingState::Lost);
+    case TrackingState::RotationOnly: return io::to_string(io::TrackingState::RotationOnly);
+  }
+  return "?";
+}
+
+struct System::Impl {
+  Impl(io::Settings settings, const io::CameraParams& camera, const Options& o)
+      : options(o), frontend(std::move(settings), camera, frontend_options(o)) {}
+  Options options;
+  pipeline::Frontend frontend;
+  pipeline::Recorder recorder;
+  pipeline::RunClock clock;
+  std::optional<int64_t> first_t_ns, last_t_ns;
+  size_t n_frames = 0;
+  std::vector<StampedPose> tracked;  // as tracked, before finish()
+  bool finished = false;
+};
+
+System::System(const std::string& settings_file, const Options& options) {
+  io::Settings settings = io::Settings::load(settings_file);
+  const io::CameraParams camera = settings_camera(settings, settings_file);
+  impl_ = std::make_unique<Impl>(std::move(settings), camera, options);
+}
+
+System::~System() = default;
+
+TrackResult System::track(const cv::Mat& image, int64_t t_ns) {
+  Impl& s = *impl_;
+  if (s.finished) fail("track() after finish(): make a new darkslam::System for another run");
+  if (image.empty() || image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+    fail("frame {} (t_ns {}): expected an 8-bit gray or BGR image, got {} channels of depth {}", s.n_frames, t_ns,
+         image.channels(), image.depth());
+  }
+  if (s.last_t_ns && t_ns <= *s.last_t_ns) {
+    fail("frame {}: t_ns {} does not increase (the previous frame's is {})", s.n_frames, t_ns, *s.last_t_ns);
+  }
+  if (!s.first_t_ns) s.first_t_ns = t_ns;
+  s.last_t_ns = t_ns;
+  pipeline::SourceFrame source;
+  source.frame.image = image;
+  source.frame.t_ns = t_ns;
+  source.frame.index = s.n_frames++;
+  source.due_s = static_cast<double>(t_ns - *s.first_t_ns) * 1e-9;
+  source.arrival_s = s.clock.elapsed_s();
+  pipeline::Frontend& f = s.frontend;
+  const auto extract_for_init = f.started() ? std::optional<bool>(f.system().initializing()) : std::nullopt;
+  pipeline::PreparedFrame p = f.prepare(std::move(source), extract_for_init);
+  f.extract(p);
+  pipeline::FrameTimes times;
+  times.enhance = p.enhance_ms;
+  times.extract = p.extracted.extract_ms;
+  const slam::FrameResult r = f.process(p);
+  times.track = r.track_ms;
+  times.latency = 1000.0 * (s.clock.elapsed_s() - p.arrival_s) - (s.n_frames == 1 ? f.load_ms() : 0.0);
+  s.recorder.add(p, r, times, f.loaded_map() && r.outcome.map_id == 0);
+
+  TrackResult out;
+  out.state = public_state(r.outcome.state);
+  out.map_id = r.outcome.map_id;
+  out.keypoints = r.n_keypoints;
+  out.inliers = r.outcome.inliers;
+  out.enhance_ms = times.enhance;
+  out.extract_ms = times.extract;
+  out.track_ms = times.track;
+  if (r.T_w_c) {
+    out.T_w_c = r.T_w_c->matrix();
+    s.tracked.push_back({t_ns, *out.T_w_c});
+  }
+  return out;
+}
+
+void System::finish() {
+  if (impl_->finished) return;
+  impl_->finished = true;
+  if (impl_->frontend.started()) impl_->frontend.system().finish();
+}
+
+std::vector<StampedPose> System::trajectory() const {
+  if (!impl_->finished || !impl_->frontend.started()) return impl_->tracked;
+  return public_poses(impl_->frontend.system().frame_trajectory());
+}
+
+std::vector<StampedPose> System::keyframes() const {
+  if (!impl_->frontend.started()) return {};
+  return public_poses(impl_->frontend.system().keyframe_trajectory());
+}
+
+std::vector<MapPoint> System::map_points() const {
+  if (!impl_->frontend.started()) return {};
+  std::vector<MapPoint> out;
+  for (const auto& p : impl_->frontend.system().map_points()) out.push_back({p.id, p.p_w, p.observations});
+  return out;
+}
+
+int System::n_maps() const {
+  return impl_->frontend.started() ? static_cast<int>(impl_->frontend.system().n_maps()) : 0;
+}
+
+size_t System::save_map(const std::string& file) {
+  if (!impl_->frontend.started()) fail("save_map({}): no frame has been tracked, there is no map", file);
+  return impl_->frontend.system().save_map(file);
+}
+
+std::string System::write_outputs(const std::string& out_dir) const {
+  const Impl& s = *impl_;
+  if (!s.finished) fail("write_outputs({}): call finish() first", out_dir);
+  if (!s.frontend.started()) fail("write_outputs({}): no frame was tracked", out_dir);
+  io::ensure_directory(out_dir);
+  pipeline::RunInfo info;
+  info.dataset = "library";
+  info.seed = s.options.seed;
+  info.run_s = s.clock.elapsed_s();
+  info.load_map = s.options.load_map;
+  info.localize_only = s.options.localize_only;
+  return s.recorder.write(out_dir, s.frontend, info).dump(2);
+}
+
+cv::Mat enhance_image(const cv::Mat& image, const std::string& spec, const std::string& models) {
+  enhance::EnhancerOptions o;
+  o.models_dir = models;
+  auto enhancer = enhance::make_enhancer(spec, o);
+  enhance::EnhanceOutput out;
+  enhancer->apply(image, out);
+  return out.gray;
+}
+
+std::string evaluate(const std::string& ground_truth, const std::string& estimate, const std::string& dataset,
+                     const std::string& states) {
+  eval::EvalFiles files;
+  files.gt = ground_truth;
+  files.est = estimate;
+  files.dataset = dataset;
+  files.states = states;
+  return eval::evaluate_files(files, eval::EvalOptions{}).json.dump(2);
+}
+
+struct Dataset::Impl {
+  std::unique_ptr<io::Dataset> dataset;
+};
+
+Dataset::Dataset(const std::string& spec, double fps) : impl_(std::make_unique<Impl>()) {
+  io::DatasetOptions o;
+  o.fps = fps;
+  o.color = io::ColorMode::AsIs;
+  impl_->dataset = io::open_dataset(spec, o);
+}
+
+Dataset::~Dataset() = default;
+
+std::optional<Dataset::Frame> Dataset::next() {
+  auto f = impl_->dataset->next();
+  if (!f) return std::nullopt;
+  return Frame{f->image, f->t_ns, f->index};
+}
+
+size_t Dataset::size() const { return impl_->dataset->size(); }
+
+std::string Dataset::settings_file() const {
+  const auto& f = impl_->dataset->settings_file();
+  return f ? f->string() : std::string();
+}
+
+}  // namespace darkslam
