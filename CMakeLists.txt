@@ -41,6 +41,11 @@ add_subdirectory(src/api)
 add_subdirectory(apps/darkslam)
 if(DARKSLAM_BUILD_PYTHON)
   set(PYBIND11_FINDPYTHON ON)
+  # Debian's interpreter (with python3-numpy), not another one earlier in PATH (pyenv, venvs);
+  # -DPython_EXECUTABLE=... picks another.
+  if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter the module is built for")
+  endif()
   find_package(pybind11 2.10 CONFIG)
   if(pybind11_FOUND)
     add_subdirectory(python)

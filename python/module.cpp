@@ -78,7 +78,7 @@ PYBIND11_MODULE(darkslam, m) {
   py::class_<darkslam::System>(m, "System")
       .def(py::init([](const std::string& settings, const std::string& enhancer, const std::string& models,
                        const std::string& vocabulary, uint64_t seed, bool mapping_thread, bool loop_closing,
-                       const std::string& load_map, bool localize_only) {
+                       bool pace_to_mapping, const std::string& load_map, bool localize_only) {
              darkslam::Options o;
              o.enhancer = enhancer;
              o.models = models;
@@ -86,13 +86,14 @@ PYBIND11_MODULE(darkslam, m) {
              o.seed = seed;
              o.mapping_thread = mapping_thread;
              o.loop_closing = loop_closing;
+             o.pace_to_mapping = pace_to_mapping;
              o.load_map = load_map;
              o.localize_only = localize_only;
              return std::make_unique<darkslam::System>(settings, o);
            }),
            py::arg("settings"), py::arg("enhancer") = "auto", py::arg("models") = "", py::arg("vocabulary") = "",
            py::arg("seed") = 0, py::arg("mapping_thread") = true, py::arg("loop_closing") = true,
-           py::arg("load_map") = "", py::arg("localize_only") = false,
+           py::arg("pace_to_mapping") = true, py::arg("load_map") = "", py::arg("localize_only") = false,
            "A SLAM run: settings is an ORB-SLAM2 settings YAML with the camera's intrinsics")
       .def(
           "track",

@@ -42,6 +42,11 @@ struct Options {
   uint64_t seed = 0;            // RANSAC sampling
   bool mapping_thread = true;   // false: mapping and loop closing inline (slower, deterministic)
   bool loop_closing = true;
+  // With the mapping thread: while mapping works on a keyframe, track() waits until the frame is
+  // due by its timestamp (since the keyframe's), as darkslam run does offline, so that frames fed
+  // faster than real time do not starve mapping. A live camera's frames are due when they arrive:
+  // they never wait.
+  bool pace_to_mapping = true;
   std::string load_map;         // start in this saved map (tracking begins LOST and relocalizes)
   bool localize_only = false;   // with load_map: no new keyframes or maps
 };

@@ -11,6 +11,7 @@
 #include "io/settings.h"
 #include "io/state_log.h"
 #include "pipeline/frontend.h"
+#include "pipeline/pacer.h"
 #include "pipeline/recorder.h"
 
 namespace darkslam {
@@ -68,9 +69,12 @@ std::string to_string(TrackingState state) {
 
 struct System::Impl {
   Impl(io::Settings settings, const io::CameraParams& camera, const Options& o)
-      : options(o), frontend(std::move(settings), camera, frontend_options(o)) {}
+      : options(o),
+        frontend(std::move(settings), camera, frontend_options(o)),
+        pacer(o.pace_to_mapping && o.mapping_thread) {}
   Options options;
   pipeline::Frontend frontend;
+  pipeline::MappingPacer pacer;
   pipeline::Recorder recorder;
   pipeline::RunClock clock;
   std::optional<int64_t> first_t_ns, last_t_ns;
@@ -108,13 +112,16 @@ TrackResult System::track(const cv::Mat& image, int64_t t_ns) {
   pipeline::Frontend& f = s.frontend;
   const auto extract_for_init = f.started() ? std::optional<bool>(f.system().initializing()) : std::nullopt;
   pipeline::PreparedFrame p = f.prepare(std::move(source), extract_for_init);
-  f.extract(p);
   pipeline::FrameTimes times;
+  if (f.started()) times.pace_wait = s.pacer.wait(f.system(), t_ns);
+  f.extract(p);
   times.enhance = p.enhance_ms;
   times.extract = p.extracted.extract_ms;
   const slam::FrameResult r = f.process(p);
+  s.pacer.tracked(r, t_ns);
   times.track = r.track_ms;
-  times.latency = 1000.0 * (s.clock.elapsed_s() - p.arrival_s) - (s.n_frames == 1 ? f.load_ms() : 0.0);
+  times.latency =
+      1000.0 * (s.clock.elapsed_s() - p.arrival_s) - times.pace_wait - (s.n_frames == 1 ? f.load_ms() : 0.0);
   s.recorder.add(p, r, times, f.loaded_map() && r.outcome.map_id == 0);
 
   TrackResult out;
