@@ -3,7 +3,7 @@
 # docs/benchmarks.md.
 file(GLOB DARKSLAM_BENCH_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp")
 set(DARKSLAM_BENCH_LIBS)
-foreach(module common io geometry enhance feature place eval sim optimize map slam)
+foreach(module common io geometry enhance feature place eval sim optimize map slam pipeline)
   if(TARGET darkslam_${module})
     list(APPEND DARKSLAM_BENCH_LIBS darkslam::${module})
   endif()
@@ -16,3 +16,7 @@ foreach(src IN LISTS DARKSLAM_BENCH_SOURCES)
   darkslam_target_flags(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
 endforeach()
+# bench_api compares the public API (libdarkslam.so) with the pipeline calls of the CLI.
+if(TARGET bench_api)
+  target_link_libraries(bench_api PRIVATE DarkSLAM::darkslam)
+endif()

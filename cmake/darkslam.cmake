@@ -23,6 +23,9 @@ endmacro()
 function(darkslam_target_flags target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
                                            -Wno-deprecated-enum-enum-conversion)
+  # The modules are position-independent (they are linked into libdarkslam.so too); without
+  # this, -fPIC would keep GCC from inlining our own non-inline functions within a file.
+  target_compile_options(${target} PRIVATE -fno-semantic-interposition)
   if(DARKSLAM_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -51,6 +51,14 @@ struct Options {
   bool localize_only = false;   // with load_map: no new keyframes or maps
 };
 
+// Pinhole intrinsics with radial-tangential distortion (OpenCV order), as ORB-SLAM2's Camera.* keys.
+struct Camera {
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
+  int width = 0, height = 0;  // 0: taken from the first frame
+  double fps = 0;             // 0: 30 Hz assumed
+};
+
 struct TrackResult {
   TrackingState state = TrackingState::NotInitialized;
   std::optional<Eigen::Matrix4d> T_w_c;  // camera-to-world when state is OK
@@ -76,6 +84,8 @@ class DARKSLAM_API System {
   // settings_file: an ORB-SLAM2 settings YAML with the intrinsics (Camera.fx/fy/cx/cy); Error
   // (std::runtime_error) naming the file and key when it is unreadable or has none.
   explicit System(const std::string& settings_file, const Options& options = {});
+  // Without a settings file: the intrinsics given, every other setting at its default.
+  explicit System(const Camera& camera, const Options& options = {});
   ~System();
   System(const System&) = delete;
   System& operator=(const System&) = delete;

@@ -89,6 +89,16 @@ System::System(const std::string& settings_file, const Options& options) {
   impl_ = std::make_unique<Impl>(std::move(settings), camera, options);
 }
 
+System::System(const Camera& c, const Options& options) {
+  if (!(c.fx > 0 && c.fy > 0)) fail("darkslam::Camera: fx and fy must be positive, got fx {} fy {}", c.fx, c.fy);
+  if (c.width < 0 || c.height < 0) fail("darkslam::Camera: width and height must be >= 0, got {}x{}", c.width, c.height);
+  io::CameraParams camera;
+  camera.fx = c.fx, camera.fy = c.fy, camera.cx = c.cx, camera.cy = c.cy;
+  camera.k1 = c.k1, camera.k2 = c.k2, camera.p1 = c.p1, camera.p2 = c.p2, camera.k3 = c.k3;
+  camera.width = c.width, camera.height = c.height, camera.fps = c.fps;
+  impl_ = std::make_unique<Impl>(io::Settings{}, camera, options);
+}
+
 System::~System() = default;
 
 TrackResult System::track(const cv::Mat& image, int64_t t_ns) {

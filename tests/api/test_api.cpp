@@ -85,11 +85,14 @@ TEST(Api, BadInputIsAClearError) {
   test::write_file(tmp / "nocam.yaml", "%YAML:1.0\nORBextractor.nFeatures: 500\n");
   EXPECT_NE(thrown([&] { System s((tmp / "nocam.yaml").string()); }).find("Camera.fx"), std::string::npos);
 
-  test::write_file(tmp / "cam.yaml", "%YAML:1.0\nCamera.fx: 100.0\nCamera.fy: 100.0\nCamera.cx: 32.0\nCamera.cy: 24.0\n");
+  EXPECT_NE(thrown([] { System s(Camera{}); }).find("fx and fy must be positive"), std::string::npos);
   Options o;
   o.vocabulary = "none";
   o.mapping_thread = false;
-  System slam((tmp / "cam.yaml").string(), o);
+  Camera camera;
+  camera.fx = camera.fy = 100;
+  camera.cx = 32, camera.cy = 24;
+  System slam(camera, o);
   const cv::Mat floats(48, 64, CV_32FC1, cv::Scalar(0.5));
   EXPECT_NE(thrown([&] { slam.track(floats, 1); }).find("expected an 8-bit gray or BGR image"), std::string::npos);
   const cv::Mat gray(48, 64, CV_8UC1, cv::Scalar(40));
