@@ -103,6 +103,12 @@ class DarkSlamTest(unittest.TestCase):
             darkslam.enhance(np.zeros((4, 4, 2), np.uint8), "none")
         with self.assertRaisesRegex(RuntimeError, "nosuch"):
             darkslam.enhance(dark, "nosuch")
+        with self.assertRaisesRegex(RuntimeError, "weights of sci_medium not found"):
+            darkslam.enhance(dark, "sci:medium", models="/nonexistent")
+        if (SHARED / "models").is_dir():  # the example: a learned enhancer
+            sci = darkslam.enhance(np.dstack([dark] * 3), "sci:medium", models=str(SHARED / "models"))
+            self.assertEqual((sci.shape, sci.dtype), ((48, 64), np.uint8))
+            self.assertGreater(sci.mean(), dark.mean() + 5)
 
     def test_evaluate_gives_the_fields_of_eval_json(self):
         need_shared(self)
