@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "optimize/bundle_adjuster.h"
+#include "optimize/reprojection_error.h"
 
 using namespace darkslam;
 using namespace darkslam::optimize;
@@ -77,5 +78,26 @@ void BM_LocalBundleAdjustment(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_LocalBundleAdjustment)->Args({20, 3000})->Args({10, 1500})->Unit(benchmark::kMillisecond);
+
+// One reprojection residual with its Jacobians (quaternion, translation, point), as bundle
+// adjustment evaluates it: range(0) 1 = analytic (what BA uses), 0 = Ceres' autodiff of the
+// same expression. The two run one after the other in the same process.
+void BM_ReprojectionJacobians(benchmark::State& state) {
+  const PinholeIntrinsics k{517.3, 516.5, 318.6, 255.3};
+  std::unique_ptr<ceres::CostFunction> f(state.range(0) ? ReprojectionError::create(300, 200, 0.8, k)
+                                                        : ReprojectionError::create_autodiff(300, 200, 0.8, k));
+  double q[4] = {0.1, -0.2, 0.05, 0.97}, t[3] = {0.1, 0.2, -0.1}, p[3] = {0.3, -0.2, 2.5};
+  const double* params[3] = {q, t, p};
+  double r[2], jq[8], jt[6], jp[6];
+  double* jac[3] = {jq, jt, jp};
+  for (auto _ : state) {
+    p[0] += 1e-9;  // not a constant for the compiler
+    f->Evaluate(params, r, jac);
+    benchmark::DoNotOptimize(r);
+    benchmark::DoNotOptimize(jq);
+  }
+  state.SetLabel(state.range(0) ? "analytic" : "autodiff");
+}
+BENCHMARK(BM_ReprojectionJacobians)->Arg(0)->Arg(1);
 
 BENCHMARK_MAIN();
