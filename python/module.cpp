@@ -75,26 +75,59 @@ PYBIND11_MODULE(darkslam, m) {
   m.doc() = "DarkSLAM: monocular visual SLAM that keeps working in low light";
   m.attr("__version__") = darkslam::version();
 
+  py::class_<darkslam::Camera>(m, "Camera", "Pinhole intrinsics with radial-tangential distortion (OpenCV order)")
+      .def(py::init([](double fx, double fy, double cx, double cy, double k1, double k2, double p1, double p2,
+                       double k3, int width, int height, double fps) {
+             return darkslam::Camera{fx, fy, cx, cy, k1, k2, p1, p2, k3, width, height, fps};
+           }),
+           py::arg("fx"), py::arg("fy"), py::arg("cx"), py::arg("cy"), py::arg("k1") = 0.0, py::arg("k2") = 0.0,
+           py::arg("p1") = 0.0, py::arg("p2") = 0.0, py::arg("k3") = 0.0, py::arg("width") = 0, py::arg("height") = 0,
+           py::arg("fps") = 0.0)
+      .def_readwrite("fx", &darkslam::Camera::fx)
+      .def_readwrite("fy", &darkslam::Camera::fy)
+      .def_readwrite("cx", &darkslam::Camera::cx)
+      .def_readwrite("cy", &darkslam::Camera::cy)
+      .def_readwrite("width", &darkslam::Camera::width)
+      .def_readwrite("height", &darkslam::Camera::height)
+      .def_readwrite("fps", &darkslam::Camera::fps);
+
+  // System(settings_path | Camera, ...): the keyword options of darkslam::Options.
+  auto make_system = [](const auto& source, const std::string& enhancer, const std::string& models,
+                        const std::string& vocabulary, uint64_t seed, bool mapping_thread, bool loop_closing,
+                        bool pace_to_mapping, const std::string& load_map, bool localize_only) {
+    darkslam::Options o;
+    o.enhancer = enhancer;
+    o.models = models;
+    o.vocabulary = vocabulary;
+    o.seed = seed;
+    o.mapping_thread = mapping_thread;
+    o.loop_closing = loop_closing;
+    o.pace_to_mapping = pace_to_mapping;
+    o.load_map = load_map;
+    o.localize_only = localize_only;
+    return std::make_unique<darkslam::System>(source, o);
+  };
   py::class_<darkslam::System>(m, "System")
-      .def(py::init([](const std::string& settings, const std::string& enhancer, const std::string& models,
-                       const std::string& vocabulary, uint64_t seed, bool mapping_thread, bool loop_closing,
-                       bool pace_to_mapping, const std::string& load_map, bool localize_only) {
-             darkslam::Options o;
-             o.enhancer = enhancer;
-             o.models = models;
-             o.vocabulary = vocabulary;
-             o.seed = seed;
-             o.mapping_thread = mapping_thread;
-             o.loop_closing = loop_closing;
-             o.pace_to_mapping = pace_to_mapping;
-             o.load_map = load_map;
-             o.localize_only = localize_only;
-             return std::make_unique<darkslam::System>(settings, o);
+      .def(py::init([make_system](const std::string& settings, const std::string& enhancer, const std::string& models,
+                                  const std::string& vocabulary, uint64_t seed, bool mapping_thread, bool loop_closing,
+                                  bool pace_to_mapping, const std::string& load_map, bool localize_only) {
+             return make_system(settings, enhancer, models, vocabulary, seed, mapping_thread, loop_closing,
+                                pace_to_mapping, load_map, localize_only);
            }),
            py::arg("settings"), py::arg("enhancer") = "auto", py::arg("models") = "", py::arg("vocabulary") = "",
            py::arg("seed") = 0, py::arg("mapping_thread") = true, py::arg("loop_closing") = true,
            py::arg("pace_to_mapping") = true, py::arg("load_map") = "", py::arg("localize_only") = false,
            "A SLAM run: settings is an ORB-SLAM2 settings YAML with the camera's intrinsics")
+      .def(py::init([make_system](const darkslam::Camera& camera, const std::string& enhancer, const std::string& models,
+                                  const std::string& vocabulary, uint64_t seed, bool mapping_thread, bool loop_closing,
+                                  bool pace_to_mapping, const std::string& load_map, bool localize_only) {
+             return make_system(camera, enhancer, models, vocabulary, seed, mapping_thread, loop_closing,
+                                pace_to_mapping, load_map, localize_only);
+           }),
+           py::arg("camera"), py::arg("enhancer") = "auto", py::arg("models") = "", py::arg("vocabulary") = "",
+           py::arg("seed") = 0, py::arg("mapping_thread") = true, py::arg("loop_closing") = true,
+           py::arg("pace_to_mapping") = true, py::arg("load_map") = "", py::arg("localize_only") = false,
+           "A SLAM run with the intrinsics given (darkslam.Camera) and every other setting at its default")
       .def(
           "track",
           [](darkslam::System& s, const ImageArray& image, int64_t t_ns) {

@@ -137,6 +137,11 @@ class DarkSlamTest(unittest.TestCase):
                 slam.track(np.zeros((48, 64), np.uint8), 10)
             with self.assertRaisesRegex(RuntimeError, "not found: /nowhere"):
                 darkslam.Dataset("tum:/nowhere")
+            with self.assertRaisesRegex(RuntimeError, "fx and fy must be positive"):
+                darkslam.System(darkslam.Camera(fx=0, fy=100, cx=32, cy=24))
+            by_camera = darkslam.System(darkslam.Camera(fx=100, fy=100, cx=32, cy=24), vocabulary="none",
+                                        mapping_thread=False)
+            self.assertEqual(by_camera.track(np.zeros((48, 64), np.uint8), 10)[0], "NOT_INITIALIZED")
 
     def test_readme_example(self):
         """README's Python example, as written there, on fr1_rpy's first 90 frames."""
