@@ -10,7 +10,6 @@
 #include "io/dataset.h"
 #include "pipeline/runner.h"
 
-
 namespace darkslam::app {
 namespace {
 
