@@ -1,6 +1,6 @@
 // The library's per-frame overhead over the CLI's: the same frame through darkslam::System::track
-// (libdarkslam.so, the public API) and through the calls pipeline::run makes per frame (Frontend
-// prepare/extract/process, MappingPacer, Recorder) without reading a dataset. A black frame
+// (libdarkslam.so, the public API) and through the calls pipeline::run makes per frame (Frontend::prepare,
+// then pipeline::Stepper: pacing, extraction, tracking, the recorder) without reading a dataset. A black frame
 // keeps the stages' own work small (no keypoints: tracking stays NOT_INITIALIZED). The stages'
 // time varies by more than the overhead from run to run, so each frame's time outside the three
 // timed stages (enhance, extract, track) is the figure, `outside_stages_us`: the same
@@ -18,8 +18,7 @@
 
 #include "common/timer.h"
 #include "pipeline/frontend.h"
-#include "pipeline/pacer.h"
-#include "pipeline/recorder.h"
+#include "pipeline/stepper.h"
 
 namespace fs = std::filesystem;
 using namespace darkslam;
@@ -47,8 +46,7 @@ void BM_CliPerFrame(benchmark::State& state) {
   o.vocabulary = "none";
   o.mapping_thread = false;
   pipeline::Frontend frontend(io::Settings::load(file), *io::Settings::load(file).camera(), o);
-  pipeline::MappingPacer pacer(false);
-  pipeline::Recorder recorder;
+  pipeline::Stepper stepper(frontend, false);
   pipeline::RunClock clock;
   const cv::Mat image = frame(state.range(0));
   int64_t t_ns = 0;
@@ -61,20 +59,10 @@ void BM_CliPerFrame(benchmark::State& state) {
     source.frame.t_ns = t_ns += kPeriodNs;
     source.frame.index = index++;
     source.arrival_s = clock.elapsed_s();
-    const auto for_init = frontend.started() ? std::optional<bool>(frontend.system().initializing()) : std::nullopt;
-    pipeline::PreparedFrame p = frontend.prepare(std::move(source), for_init);
-    pipeline::FrameTimes times;
-    if (frontend.started()) times.pace_wait = pacer.wait(frontend.system(), p.t_ns);
-    frontend.extract(p);
-    times.enhance = p.enhance_ms;
-    times.extract = p.extracted.extract_ms;
-    const slam::FrameResult r = frontend.process(p);
-    pacer.tracked(r, p.t_ns);
-    times.track = r.track_ms;
-    times.latency = 1000.0 * (clock.elapsed_s() - p.arrival_s);
-    recorder.add(p, r, times, false);
-    benchmark::DoNotOptimize(r);
-    outside_ms += wall.elapsed_ms() - (times.enhance + times.extract + times.track);
+    pipeline::PreparedFrame p = frontend.prepare(std::move(source), stepper.extract_ahead());
+    const pipeline::FrameStep step = stepper.track(p, clock);
+    benchmark::DoNotOptimize(step);
+    outside_ms += wall.elapsed_ms() - (step.times.enhance + step.times.extract + step.times.track);
   }
   state.counters["outside_stages_us"] = benchmark::Counter(1000.0 * outside_ms, benchmark::Counter::kAvgIterations);
   state.SetLabel(state.range(0) == 3 ? "640x480 BGR" : "640x480 gray");

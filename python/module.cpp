@@ -65,6 +65,13 @@ py::tuple to_arrays(const std::vector<darkslam::StampedPose>& poses) {
 
 py::object json_loads(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
 
+// System::track with the array copied in first and the GIL released while it runs.
+darkslam::TrackResult track_released(darkslam::System& s, const ImageArray& image, int64_t t_ns) {
+  const cv::Mat mat = to_mat(image);
+  py::gil_scoped_release release;
+  return s.track(mat, t_ns);
+}
+
 py::object pose_or_none(const darkslam::TrackResult& r) {
   return r.T_w_c ? py::object(to_array(*r.T_w_c)) : py::object(py::none());
 }
@@ -131,12 +138,7 @@ PYBIND11_MODULE(darkslam, m) {
       .def(
           "track",
           [](darkslam::System& s, const ImageArray& image, int64_t t_ns) {
-            const cv::Mat mat = to_mat(image);
-            darkslam::TrackResult r;
-            {
-              py::gil_scoped_release release;
-              r = s.track(mat, t_ns);
-            }
+            const darkslam::TrackResult r = track_released(s, image, t_ns);
             return py::make_tuple(darkslam::to_string(r.state), pose_or_none(r));
           },
           py::arg("image"), py::arg("t_ns"),
@@ -145,12 +147,7 @@ PYBIND11_MODULE(darkslam, m) {
       .def(
           "track_details",
           [](darkslam::System& s, const ImageArray& image, int64_t t_ns) {
-            const cv::Mat mat = to_mat(image);
-            darkslam::TrackResult r;
-            {
-              py::gil_scoped_release release;
-              r = s.track(mat, t_ns);
-            }
+            const darkslam::TrackResult r = track_released(s, image, t_ns);
             py::dict d;
             d["state"] = darkslam::to_string(r.state);
             d["T_w_c"] = pose_or_none(r);

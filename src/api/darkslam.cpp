@@ -11,21 +11,17 @@
 #include "io/settings.h"
 #include "io/state_log.h"
 #include "pipeline/frontend.h"
-#include "pipeline/pacer.h"
-#include "pipeline/recorder.h"
+#include "pipeline/stepper.h"
 
 namespace darkslam {
 namespace {
 
-TrackingState public_state(io::TrackingState s) {
-  switch (s) {
-    case io::TrackingState::NotInitialized: return TrackingState::NotInitialized;
-    case io::TrackingState::Ok: return TrackingState::Ok;
-    case io::TrackingState::Lost: return TrackingState::Lost;
-    case io::TrackingState::RotationOnly: return TrackingState::RotationOnly;
-  }
-  return TrackingState::NotInitialized;
-}
+// The public enum lists io::TrackingState's states in the same order.
+static_assert(static_cast<int>(TrackingState::NotInitialized) == static_cast<int>(io::TrackingState::NotInitialized) &&
+              static_cast<int>(TrackingState::Ok) == static_cast<int>(io::TrackingState::Ok) &&
+              static_cast<int>(TrackingState::Lost) == static_cast<int>(io::TrackingState::Lost) &&
+              static_cast<int>(TrackingState::RotationOnly) == static_cast<int>(io::TrackingState::RotationOnly));
+TrackingState public_state(io::TrackingState s) { return static_cast<TrackingState>(s); }
 
 std::vector<StampedPose> public_poses(const io::Trajectory& t) {
   std::vector<StampedPose> out;
@@ -57,25 +53,16 @@ io::CameraParams settings_camera(const io::Settings& settings, const std::string
 
 std::string version() { return DARKSLAM_VERSION; }
 
-std::string to_string(TrackingState state) {
-  switch (state) {
-    case TrackingState::NotInitialized: return io::to_string(io::TrackingState::NotInitialized);
-    case TrackingState::Ok: return io::to_string(io::TrackingState::Ok);
-    case TrackingState::Lost: return io::to_string(io::TrackingState::Lost);
-    case TrackingState::RotationOnly: return io::to_string(io::TrackingState::RotationOnly);
-  }
-  return "?";
-}
+std::string to_string(TrackingState state) { return io::to_string(static_cast<io::TrackingState>(state)); }
 
 struct System::Impl {
   Impl(io::Settings settings, const io::CameraParams& camera, const Options& o)
       : options(o),
         frontend(std::move(settings), camera, frontend_options(o)),
-        pacer(o.pace_to_mapping && o.mapping_thread) {}
+        stepper(frontend, o.pace_to_mapping && o.mapping_thread) {}
   Options options;
   pipeline::Frontend frontend;
-  pipeline::MappingPacer pacer;
-  pipeline::Recorder recorder;
+  pipeline::Stepper stepper;  // after frontend
   pipeline::RunClock clock;
   std::optional<int64_t> first_t_ns, last_t_ns;
   size_t n_frames = 0;
@@ -119,29 +106,18 @@ TrackResult System::track(const cv::Mat& image, int64_t t_ns) {
   source.frame.index = s.n_frames++;
   source.due_s = static_cast<double>(t_ns - *s.first_t_ns) * 1e-9;
   source.arrival_s = s.clock.elapsed_s();
-  pipeline::Frontend& f = s.frontend;
-  const auto extract_for_init = f.started() ? std::optional<bool>(f.system().initializing()) : std::nullopt;
-  pipeline::PreparedFrame p = f.prepare(std::move(source), extract_for_init);
-  pipeline::FrameTimes times;
-  if (f.started()) times.pace_wait = s.pacer.wait(f.system(), t_ns);
-  f.extract(p);
-  times.enhance = p.enhance_ms;
-  times.extract = p.extracted.extract_ms;
-  const slam::FrameResult r = f.process(p);
-  s.pacer.tracked(r, t_ns);
-  times.track = r.track_ms;
-  times.latency =
-      1000.0 * (s.clock.elapsed_s() - p.arrival_s) - times.pace_wait - (s.n_frames == 1 ? f.load_ms() : 0.0);
-  s.recorder.add(p, r, times, f.loaded_map() && r.outcome.map_id == 0);
+  pipeline::PreparedFrame p = s.frontend.prepare(std::move(source), s.stepper.extract_ahead());
+  const pipeline::FrameStep step = s.stepper.track(p, s.clock);
+  const slam::FrameResult& r = step.result;
 
   TrackResult out;
   out.state = public_state(r.outcome.state);
   out.map_id = r.outcome.map_id;
   out.keypoints = r.n_keypoints;
   out.inliers = r.outcome.inliers;
-  out.enhance_ms = times.enhance;
-  out.extract_ms = times.extract;
-  out.track_ms = times.track;
+  out.enhance_ms = step.times.enhance;
+  out.extract_ms = step.times.extract;
+  out.track_ms = step.times.track;
   if (r.T_w_c) {
     out.T_w_c = r.T_w_c->matrix();
     s.tracked.push_back({t_ns, *out.T_w_c});
@@ -192,7 +168,7 @@ std::string System::write_outputs(const std::string& out_dir) const {
   info.run_s = s.clock.elapsed_s();
   info.load_map = s.options.load_map;
   info.localize_only = s.options.localize_only;
-  return s.recorder.write(out_dir, s.frontend, info).dump(2);
+  return s.stepper.recorder().write(out_dir, s.frontend, info).dump(2);
 }
 
 cv::Mat enhance_image(const cv::Mat& image, const std::string& spec, const std::string& models) {

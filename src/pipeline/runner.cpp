@@ -9,8 +9,7 @@
 #include "common/progress.h"
 #include "common/timer.h"
 #include "io/atomic_file.h"
-#include "pipeline/pacer.h"
-#include "pipeline/recorder.h"
+#include "pipeline/stepper.h"
 
 namespace darkslam::pipeline {
 namespace {
@@ -62,7 +61,7 @@ nlohmann::json run(const RunOptions& o) {
   auto source = make_source(o, std::move(dataset), clock, 1.0 / (rate_hz > 0 ? rate_hz : 30.0));
   Progress progress("run", source->frames_expected(), o.progress);
   // A live camera paces itself, as does --realtime; inline mapping has nothing to wait for.
-  MappingPacer pacer(!o.realtime && !live && o.frontend.mapping_thread);
+  Stepper stepper(frontend, !o.realtime && !live && o.frontend.mapping_thread);
 
   // Reads and prepares the next frame (nullopt at the end); in the look-ahead this runs on the
   // worker thread while the previous frame is tracked: it touches only the source, the enhancer
@@ -82,39 +81,26 @@ nlohmann::json run(const RunOptions& o) {
   // what it needs, so the results are those of running the stages one after the other.
   std::optional<Lookahead<std::optional<PreparedFrame>>> lookahead;
   if (o.frontend.lookahead) lookahead.emplace();
-  Recorder recorder;
-  std::string last_note;
   std::optional<PreparedFrame> current = std::move(first);
   while (current) {
     PreparedFrame& f = *current;
-    FrameTimes times;
-    times.pace_wait = pacer.wait(system, f.t_ns);
-    frontend.extract(f);
-    const bool for_init = system.initializing();
-    if (lookahead) lookahead->start([&prepare, for_init] { return prepare(for_init); });
-    times.enhance = f.enhance_ms;
-    times.extract = f.extracted.extract_ms;
-    const slam::FrameResult r = frontend.process(f);
-    pacer.tracked(r, f.t_ns);
-    times.track = r.track_ms;
-    times.latency = 1000.0 * (clock.elapsed_s() - f.arrival_s) - times.pace_wait -
-                    (recorder.frames() == 0 ? frontend.load_ms() : 0.0);
-    recorder.add(f, r, times, frontend.loaded_map() && r.outcome.map_id == 0);
-    if (!r.outcome.note.empty() && r.outcome.note != last_note) {
-      spdlog::debug("frame {}: {}", f.index, r.outcome.note);  // initialization progress, losses, new maps
-      last_note = r.outcome.note;
-    }
+    const FrameStep step = stepper.track(f, clock, [&] {
+      if (lookahead) lookahead->start([&prepare, ahead = stepper.extract_ahead()] { return prepare(ahead); });
+    });
+    const Recorder& recorder = stepper.recorder();
     const auto m = system.current_map();
     progress.update(recorder.frames(), fmt::format("{} | tracked {} | map {}: {} kf, {} pts",
-                                                   io::to_string(r.outcome.state), recorder.tracked(), m.map_id,
-                                                   m.keyframes, m.points));
-    current = lookahead ? lookahead->get() : prepare(system.initializing());
+                                                   io::to_string(step.result.outcome.state), recorder.tracked(),
+                                                   m.map_id, m.keyframes, m.points));
+    current = lookahead ? lookahead->get() : prepare(stepper.extract_ahead());
   }
   RunInfo info;
   info.run_s = clock.elapsed_s();
   progress.finish();
   info.interrupted = interrupted();
-  if (info.interrupted) spdlog::info("stopped by a signal (Ctrl-C) after {} frames: writing the outputs", recorder.frames());
+  if (info.interrupted) {
+    spdlog::info("stopped by a signal (Ctrl-C) after {} frames: writing the outputs", stepper.recorder().frames());
+  }
   source->close();  // a live source stops reading before the final bundle adjustment
   info.frames_dropped = source->frames_dropped();
   info.frames_blacked_out = source->frames_blacked_out();
@@ -139,7 +125,7 @@ nlohmann::json run(const RunOptions& o) {
   info.load_map = o.frontend.load_map;
   info.localize_only = o.frontend.localize_only;
   info.save_map = o.save_map;
-  return recorder.write(o.out, frontend, info);
+  return stepper.recorder().write(o.out, frontend, info);
 }
 
 }  // namespace darkslam::pipeline

@@ -70,8 +70,10 @@ TEST(Api, SameTrajectoryAsTheCli) {
     EXPECT_EQ(read(tmp / "lib" / file), read(tmp / "cli" / file)) << file << " differs between the library and the CLI";
   }
   // The arrays are the file's poses.
-  const auto poses = slam.trajectory();
-  EXPECT_EQ(poses.size(), summary["frames_tracked"].get<size_t>() - 0 * tracked);
+  std::istringstream lines(read(tmp / "cli" / "trajectory.txt"));
+  size_t file_poses = 0;
+  for (std::string line; std::getline(lines, line);) file_poses += !line.empty() && line[0] != '#';
+  EXPECT_EQ(slam.trajectory().size(), file_poses);
   EXPECT_FALSE(slam.keyframes().empty());
   const auto points = slam.map_points();
   ASSERT_EQ(points.size(), summary["map_points"].get<size_t>());
