@@ -154,6 +154,7 @@ nlohmann::json Recorder::summary(const Frontend& frontend, const RunInfo& info, 
   j["realtime"] = info.realtime;
   j["live"] = info.live;
   j["interrupted"] = info.interrupted;
+  if (!info.failure.empty()) j["failure"] = info.failure;
   j["frames"] = frames();
   j["frames_dropped"] = info.frames_dropped;
   j["frames_tracked"] = tracked_;

@@ -29,6 +29,7 @@ struct RunInfo {
   bool realtime = false;
   bool live = false;
   bool interrupted = false;
+  std::string failure;  // a worker thread's exception that stopped the run (empty: none)
   bool lookahead = false;
   size_t frames_dropped = 0;
   size_t frames_blacked_out = 0;

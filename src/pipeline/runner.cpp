@@ -82,7 +82,9 @@ nlohmann::json run(const RunOptions& o) {
   std::optional<Lookahead<std::optional<PreparedFrame>>> lookahead;
   if (o.frontend.lookahead) lookahead.emplace();
   std::optional<PreparedFrame> current = std::move(first);
+  std::optional<std::string> failure;
   while (current) {
+    if ((failure = system.worker_failure())) break;  // a mapping thread died: stop, write what there is
     PreparedFrame& f = *current;
     const FrameStep step = stepper.track(f, clock, [&] {
       if (lookahead) lookahead->start([&prepare, ahead = stepper.extract_ahead()] { return prepare(ahead); });
@@ -98,6 +100,7 @@ nlohmann::json run(const RunOptions& o) {
   info.run_s = clock.elapsed_s();
   progress.finish();
   info.interrupted = interrupted();
+  info.failure = failure.value_or("");
   if (info.interrupted) {
     spdlog::info("stopped by a signal (Ctrl-C) after {} frames: writing the outputs", stepper.recorder().frames());
   }
@@ -125,7 +128,12 @@ nlohmann::json run(const RunOptions& o) {
   info.load_map = o.frontend.load_map;
   info.localize_only = o.frontend.localize_only;
   info.save_map = o.save_map;
-  return stepper.recorder().write(o.out, frontend, info);
+  nlohmann::json summary = stepper.recorder().write(o.out, frontend, info);
+  if (failure) {
+    fail("{} (after {} frames); the outputs in {} hold the frames up to there", *failure, stepper.recorder().frames(),
+         o.out.string());
+  }
+  return summary;
 }
 
 }  // namespace darkslam::pipeline

@@ -19,122 +19,56 @@ LocalMapping::LocalMapping(const SlamOptions& options, const geometry::PinholeCa
 LocalMapping::~LocalMapping() { stop(); }
 
 void LocalMapping::start() {
-  if (!options_.local_mapping_thread || thread_.joinable()) return;
-  stop_requested_ = false;
-  running_ = true;
-  thread_ = std::thread([this] { run(); });
+  if (!options_.local_mapping_thread || worker_.threaded()) return;
+  worker_.start([this](KeyframeMessage& m) {
+    abort_ba_ = false;
+    process(m);
+  });
 }
 
-void LocalMapping::stop() {
-  {
-    std::lock_guard lock(queue_mutex_);
-    stop_requested_ = true;
-  }
-  queue_cv_.notify_all();
-  if (thread_.joinable()) thread_.join();
-}
+void LocalMapping::stop() { worker_.stop(); }
 
-void LocalMapping::set_map(std::shared_ptr<map::Map> m) {
-  wait_idle();
-  std::lock_guard lock(queue_mutex_);
-  map_ = std::move(m);
-  recent_points_.clear();
-}
-
-void LocalMapping::insert_keyframe(const map::KeyFramePtr& kf) {
-  if (!thread_.joinable()) {
-    busy_ = true;
-    abort_ba_ = false;  // as run() does per keyframe: a pause (loop closing) must not skip the rest
-    process(kf);
-    busy_ = false;
+void LocalMapping::insert_keyframe(KeyframeMessage message) {
+  if (!worker_.threaded()) {
+    busy_inline_ = true;
+    abort_ba_ = false;  // as the thread does per keyframe: a pause (loop closing) must not skip the rest
+    process(message);
+    busy_inline_ = false;
     return;
   }
-  {
-    std::lock_guard lock(queue_mutex_);
-    queue_.push_back(kf);
-    busy_ = true;
-  }
+  worker_.post(std::move(message));
   abort_ba_ = true;
-  queue_cv_.notify_one();
 }
 
-size_t LocalMapping::queue_size() const {
-  std::lock_guard lock(queue_mutex_);
-  return queue_.size();
-}
+size_t LocalMapping::queue_size() const { return worker_.queue_size(); }
 
-bool LocalMapping::has_new_keyframes() const { return queue_size() > 0; }
+bool LocalMapping::has_new_keyframes() const { return worker_.queue_size() > 0; }
 
-void LocalMapping::wait_idle() {
-  std::unique_lock lock(queue_mutex_);
-  idle_cv_.wait(lock, [this] { return (queue_.empty() && !processing_) || !thread_.joinable(); });
-}
+void LocalMapping::wait_idle() { worker_.wait_idle(); }
 
 bool LocalMapping::wait_accepts_keyframes(std::chrono::steady_clock::time_point deadline) {
-  std::unique_lock lock(queue_mutex_);
-  return idle_cv_.wait_until(lock, deadline, [this] { return accepts_keyframes() || !thread_.joinable(); });
+  return worker_.wait_ready(deadline);
 }
 
 void LocalMapping::pause() {
-  std::unique_lock lock(queue_mutex_);
-  ++pause_requests_;
   abort_ba_ = true;
-  queue_cv_.notify_all();
-  pause_cv_.wait(lock, [this] { return paused_ || !running_; });
+  worker_.pause();
 }
 
-void LocalMapping::resume() {
-  {
-    std::lock_guard lock(queue_mutex_);
-    if (pause_requests_ > 0) --pause_requests_;
-  }
-  queue_cv_.notify_all();
-  idle_cv_.notify_all();
-}
+void LocalMapping::resume() { worker_.resume(); }
 
 MappingStats LocalMapping::stats() const {
   std::lock_guard lock(stats_mutex_);
   return stats_;
 }
 
-void LocalMapping::run() {
-  for (;;) {
-    map::KeyFramePtr kf;
-    {
-      std::unique_lock lock(queue_mutex_);
-      queue_cv_.wait(lock, [this] { return stop_requested_ || !queue_.empty() || pause_requests_ > 0; });
-      if (queue_.empty() && stop_requested_) break;
-      if (queue_.empty()) {
-        // Paused between keyframes with nothing queued: acknowledge, wait for resume().
-        paused_ = true;
-        pause_cv_.notify_all();
-        queue_cv_.wait(lock, [this] { return pause_requests_ == 0 || stop_requested_; });
-        paused_ = false;
-        continue;
-      }
-      kf = queue_.front();
-      queue_.pop_front();
-      processing_ = true;
-    }
-    abort_ba_ = false;
-    process(kf);
-    {
-      std::lock_guard lock(queue_mutex_);
-      processing_ = false;
-      if (queue_.empty()) busy_ = false;
-    }
-    idle_cv_.notify_all();
+void LocalMapping::process(KeyframeMessage& message) {
+  if (message.map != map_) {
+    map_ = message.map;
+    recent_points_.clear();
   }
-  {
-    std::lock_guard lock(queue_mutex_);
-    running_ = false;
-  }
-  pause_cv_.notify_all();
-  idle_cv_.notify_all();
-}
-
-void LocalMapping::process(const map::KeyFramePtr& kf) {
   if (!map_) return;
+  const map::KeyFramePtr& kf = message.keyframe;
   link_keyframe(kf);
   cull_recent_points(*kf);
   create_new_points(*kf);
@@ -158,7 +92,7 @@ void LocalMapping::process(const map::KeyFramePtr& kf) {
     std::lock_guard lock(map_->mutex());
     culled = kf->bad();
   }
-  if (!culled) sink_(map_, kf);
+  if (!culled && sink_) sink_({map_, kf});
 }
 
 void LocalMapping::link_keyframe(const map::KeyFramePtr& kf_ptr) {

@@ -4,27 +4,36 @@
 //
 // Messages, not shared guts: tracking only calls insert_keyframe(), accepts_keyframes(),
 // queue_size() and interrupt_ba(); everything else happens on this thread under the map's one
-// mutex, released while Ceres solves. Each processed keyframe goes on to the keyframe sink
-// (loop closing). Loop closing pauses this thread with pause() / resume(): a request that the
-// thread acknowledges between keyframes, once its queue is empty (ORB-SLAM2's RequestStop).
+// mutex, released while Ceres solves. A message is a keyframe with its map (KeyframeMessage),
+// the same message loop closing receives: each processed keyframe goes on to the keyframe sink.
+// Loop closing pauses this thread with pause() / resume(): a request that the thread
+// acknowledges between keyframes, once its queue is empty (ORB-SLAM2's RequestStop). The
+// queue, pause and exception capture are Worker's (worker.h).
 #pragma once
 
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
-#include <deque>
 #include <functional>
 #include <list>
 #include <memory>
 #include <mutex>
-#include <thread>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "geometry/camera.h"
 #include "map/map.h"
 #include "slam/options.h"
+#include "slam/worker.h"
 
 namespace darkslam::slam {
+
+// What tracking sends local mapping and local mapping sends loop closing: a keyframe and the
+// map it belongs to.
+struct KeyframeMessage {
+  std::shared_ptr<map::Map> map;
+  map::KeyFramePtr keyframe;
+};
 
 struct MappingStats {
   int keyframes_processed = 0;
@@ -46,16 +55,15 @@ class LocalMapping {
   // Finishes the queued keyframes, then stops the thread.
   void stop();
 
-  // A new map (after a reset): waits until the queue is empty, then switches.
-  void set_map(std::shared_ptr<map::Map> map);
-
   // Receives every keyframe once processed (and not culled), on this thread.
-  using KeyframeSink = std::function<void(const std::shared_ptr<map::Map>&, const map::KeyFramePtr&)>;
+  using KeyframeSink = std::function<void(const KeyframeMessage&)>;
   void set_keyframe_sink(KeyframeSink sink) { sink_ = std::move(sink); }
 
-  void insert_keyframe(const map::KeyFramePtr& kf);
+  // Processed on the thread, or at once without one. A message of another map than the last
+  // one's switches this thread to it.
+  void insert_keyframe(KeyframeMessage message);
   // False while busy or while a pause is requested (tracking then makes no keyframe).
-  bool accepts_keyframes() const { return !busy_.load() && pause_requests_.load() == 0; }
+  bool accepts_keyframes() const { return !worker_.busy() && !worker_.pause_requested() && !busy_inline_; }
   // Blocks until accepts_keyframes() (true) or `deadline` (false); at once without a thread.
   bool wait_accepts_keyframes(std::chrono::steady_clock::time_point deadline);
   // Blocks until the thread has finished its queue and stopped between keyframes (at once
@@ -67,12 +75,13 @@ class LocalMapping {
   void interrupt_ba() { abort_ba_.store(true); }
   // Blocks until every queued keyframe has been processed.
   void wait_idle();
+  // The thread's exception, if one ended it (the run must stop: see Worker).
+  std::optional<std::string> failure() const { return worker_.failure(); }
 
   MappingStats stats() const;
 
  private:
-  void run();
-  void process(const map::KeyFramePtr& kf);
+  void process(KeyframeMessage& message);
   void link_keyframe(const map::KeyFramePtr& kf);
   void cull_recent_points(const map::KeyFrame& kf);
   void create_new_points(map::KeyFrame& kf);
@@ -83,22 +92,12 @@ class LocalMapping {
 
   const SlamOptions& options_;
   const geometry::PinholeCamera& camera_;
-  std::shared_ptr<map::Map> map_;
+  std::shared_ptr<map::Map> map_;  // the last message's map (this thread only)
 
-  mutable std::mutex queue_mutex_;
-  std::condition_variable queue_cv_;
-  std::condition_variable idle_cv_;
-  std::deque<map::KeyFramePtr> queue_;
-  bool stop_requested_ = false;
-  bool processing_ = false;
-  bool paused_ = false;
-  bool running_ = false;
-  std::condition_variable pause_cv_;
-  std::atomic<int> pause_requests_{0};
   KeyframeSink sink_;
-  std::atomic<bool> busy_{false};
+  std::atomic<bool> busy_inline_{false};  // processing a keyframe without a thread
   std::atomic<bool> abort_ba_{false};
-  std::thread thread_;
+  Worker<KeyframeMessage> worker_{"local mapping"};
 
   std::list<map::MapPointPtr> recent_points_;  // this thread only
   mutable std::mutex stats_mutex_;

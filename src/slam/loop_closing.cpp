@@ -44,39 +44,26 @@ LoopClosing::LoopClosing(const SlamOptions& options, const geometry::PinholeCame
 LoopClosing::~LoopClosing() { stop(); }
 
 void LoopClosing::start() {
-  if (!options_.local_mapping_thread || thread_.joinable()) return;
-  stop_requested_ = false;
-  thread_ = std::thread([this] { run(); });
+  if (!options_.local_mapping_thread || worker_.threaded()) return;
+  worker_.start([this](KeyframeMessage& m) { process(m.map, m.keyframe); });
 }
 
 void LoopClosing::stop() {
-  {
-    std::lock_guard lock(queue_mutex_);
-    stop_requested_ = true;
-  }
-  queue_cv_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  worker_.stop();
   std::lock_guard lock(gba_mutex_);
   if (gba_thread_.joinable()) gba_thread_.join();
 }
 
-void LoopClosing::insert_keyframe(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf) {
-  if (!thread_.joinable()) {
-    process(map, kf);
+void LoopClosing::insert_keyframe(KeyframeMessage message) {
+  if (!worker_.threaded()) {
+    process(message.map, message.keyframe);
     return;
   }
-  {
-    std::lock_guard lock(queue_mutex_);
-    queue_.emplace_back(map, kf);
-  }
-  queue_cv_.notify_one();
+  worker_.post(std::move(message));
 }
 
 void LoopClosing::wait_idle() {
-  {
-    std::unique_lock lock(queue_mutex_);
-    idle_cv_.wait(lock, [this] { return (queue_.empty() && !processing_) || !thread_.joinable(); });
-  }
+  worker_.wait_idle();
   std::lock_guard lock(gba_mutex_);
   if (gba_thread_.joinable()) gba_thread_.join();  // let it finish: the last correction counts
 }
@@ -86,25 +73,10 @@ LoopStats LoopClosing::stats() const {
   return stats_;
 }
 
-void LoopClosing::run() {
-  for (;;) {
-    std::pair<std::shared_ptr<map::Map>, map::KeyFramePtr> item;
-    {
-      std::unique_lock lock(queue_mutex_);
-      queue_cv_.wait(lock, [this] { return stop_requested_ || !queue_.empty(); });
-      if (queue_.empty()) break;
-      item = std::move(queue_.front());
-      queue_.pop_front();
-      processing_ = true;
-    }
-    process(item.first, item.second);
-    {
-      std::lock_guard lock(queue_mutex_);
-      processing_ = false;
-    }
-    idle_cv_.notify_all();
-  }
-  idle_cv_.notify_all();
+std::optional<std::string> LoopClosing::failure() const {
+  if (auto f = worker_.failure()) return f;
+  std::lock_guard lock(gba_failure_mutex_);
+  return gba_failure_;
 }
 
 void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf) {
@@ -304,7 +276,14 @@ void LoopClosing::start_global_ba(const std::shared_ptr<map::Map>& map) {
   std::lock_guard lock(gba_mutex_);
   if (gba_thread_.joinable()) gba_thread_.join();
   abort_gba_ = false;
-  gba_thread_ = std::thread([this, map] { run_global_ba(map); });
+  gba_thread_ = std::thread([this, map] {
+    try {
+      run_global_ba(map);
+    } catch (const std::exception& e) {
+      std::lock_guard lock(gba_failure_mutex_);  // not gba_mutex_: a join under it waits for this thread
+      gba_failure_ = std::string("the global bundle adjustment thread failed: ") + e.what();
+    }
+  });
 }
 
 void LoopClosing::stop_global_ba() {

@@ -69,16 +69,17 @@ class LoopClosing {
   // Starts the thread (when options.local_mapping_thread), else keyframes are handled inline.
   void start();
   // Local mapping's keyframe sink.
-  void insert_keyframe(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf);
+  void insert_keyframe(KeyframeMessage message);
   // Blocks until the queue is handled and no global BA runs.
   void wait_idle();
   // Stops the thread (after the queue) and waits for a running global BA.
   void stop();
 
   LoopStats stats() const;
+  // The exception that ended the thread or a global BA, if one did (the run must stop).
+  std::optional<std::string> failure() const;
 
  private:
-  void run();
   void process(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf);
   bool correct_loop(map::Map& map, const LoopMatch& loop);
   // Place recognition of `kf` in the earlier maps this thread has seen; merges the first found
@@ -107,16 +108,12 @@ class LoopClosing {
   };
   MergeStreak merge_streak_;  // this thread only
 
-  mutable std::mutex queue_mutex_;
-  std::condition_variable queue_cv_;
-  std::condition_variable idle_cv_;
-  std::deque<std::pair<std::shared_ptr<map::Map>, map::KeyFramePtr>> queue_;
-  bool stop_requested_ = false;
-  bool processing_ = false;
-  std::thread thread_;
+  Worker<KeyframeMessage> worker_{"loop closing"};
 
   std::mutex gba_mutex_;  // guards gba_thread_ (started here, joined by wait_idle() too)
   std::thread gba_thread_;
+  mutable std::mutex gba_failure_mutex_;
+  std::optional<std::string> gba_failure_;
   std::atomic<bool> abort_gba_{false};
 
   mutable std::mutex stats_mutex_;

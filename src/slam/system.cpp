@@ -46,8 +46,7 @@ System::System(const geometry::PinholeCamera& camera, const SlamOptions& options
   mapping_ = std::make_unique<LocalMapping>(options_, camera_);
   if (options_.loop_closing && vocabulary_) {
     loop_closing_ = std::make_unique<LoopClosing>(options_, camera_, *mapping_, vocabulary_);
-    mapping_->set_keyframe_sink([lc = loop_closing_.get()](const std::shared_ptr<map::Map>& m,
-                                                            const map::KeyFramePtr& kf) { lc->insert_keyframe(m, kf); });
+    mapping_->set_keyframe_sink([lc = loop_closing_.get()](const KeyframeMessage& m) { lc->insert_keyframe(m); });
     loop_closing_->start();
   } else if (options_.loop_closing) {
     spdlog::info("loop closing is off: it needs a vocabulary");
@@ -76,7 +75,14 @@ ExtractedFrame System::extract(const cv::Mat& gray, size_t index, bool for_initi
   return e;
 }
 
+std::optional<std::string> System::worker_failure() const {
+  if (auto f = mapping_->failure()) return f;
+  if (loop_closing_) return loop_closing_->failure();
+  return std::nullopt;
+}
+
 FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index, ExtractedFrame extracted) {
+  if (auto f = worker_failure()) fail("frame {}: {}", index, *f);
   FrameResult r;
   if (!extracted.features || extracted.for_initialization != initializing()) {
     extracted = extract(gray, index, initializing());
@@ -105,6 +111,10 @@ void System::finish() {
   }
   mapping_->stop();
   if (loop_closing_) loop_closing_->stop();
+  if (const auto f = worker_failure()) {
+    spdlog::error("{}; no final bundle adjustment", *f);
+    return;
+  }
   if (options_.final_ba_iterations > 0 && !tracking_->localize_only()) final_bundle_adjustment();
 }
 

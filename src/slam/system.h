@@ -89,6 +89,10 @@ class System {
   // adjustment) and stops them; then the final global bundle adjustment
   // (SlamOptions::final_ba_iterations) of every map with tracked frames.
   void finish();
+  // The exception that stopped the local-mapping, loop-closing or global-BA thread, if one did:
+  // process() then throws it, finish() skips the final adjustment, and a driver stops the run
+  // and writes what it has.
+  std::optional<std::string> worker_failure() const;
   // What that final adjustment did (zeros when it is off or did not run).
   const FinalBaStats& final_ba_stats() const { return final_ba_; }
 

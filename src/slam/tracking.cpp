@@ -50,7 +50,7 @@ void Tracking::start_new_map(const std::string& why) {
                                       maps_.empty() ? nullptr : maps_.front()->id_counters());
     maps_.push_back(map_);
   }
-  mapping_.set_map(map_);
+  mapping_.wait_idle();  // the old map's keyframes first; the next message carries the new map
   initializer_.reset();
   state_ = io::TrackingState::NotInitialized;
   velocity_.reset();
@@ -82,7 +82,7 @@ bool Tracking::return_to_lost_map(Frame& frame, TrackOutcome& out) {
   if (!maps_.empty() && maps_.back() == map_) maps_.pop_back();
   map_ = std::move(lost_map_);
   lost_map_.reset();
-  mapping_.set_map(map_);
+  mapping_.wait_idle();  // the old map's keyframes first; the next message carries the new map
   initializer_.reset();
   state_ = io::TrackingState::Ok;
   reference_kf_ = reloc.keyframe;
@@ -115,7 +115,7 @@ void Tracking::abandon_relocalization(const Frame& frame, const std::string& why
     lost_map_ = map_;
     map_ = std::move(returned_from_);
     if (std::find(maps_.begin(), maps_.end(), map_) == maps_.end()) maps_.push_back(map_);
-    mapping_.set_map(map_);
+    mapping_.wait_idle();  // the old map's keyframes first; the next message carries the new map
     initializer_.reset();
     last_frame_ = Frame();
     state_ = io::TrackingState::NotInitialized;
@@ -135,7 +135,7 @@ void Tracking::adopt_map(std::shared_ptr<map::Map> m) {
   maps_.assign(1, m);
   loaded_map_ = m;
   map_ = std::move(m);
-  mapping_.set_map(map_);
+  mapping_.wait_idle();  // the old map's keyframes first; the next message carries the new map
   state_ = io::TrackingState::Lost;
   lost_frames_ = 0;
 }
@@ -631,7 +631,7 @@ void Tracking::create_keyframe(Frame& frame) {
 }
 
 void Tracking::insert_keyframes(std::initializer_list<map::KeyFramePtr> kfs) {
-  for (const map::KeyFramePtr& kf : kfs) mapping_.insert_keyframe(kf);
+  for (const map::KeyFramePtr& kf : kfs) mapping_.insert_keyframe({map_, kf});
 }
 
 bool Tracking::ensure_bow(Frame& frame) const {

@@ -69,7 +69,6 @@ TEST(LocalMapping, PauseIsAcknowledgedAndStopsKeyframeIntake) {
   options.local_mapping_thread = true;
   geometry::PinholeCamera camera;
   slam::LocalMapping mapping(options, camera);
-  mapping.set_map(std::make_shared<map::Map>(0));
   mapping.start();
   EXPECT_TRUE(mapping.accepts_keyframes());
   mapping.pause();

@@ -78,6 +78,26 @@ TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
 // frame): trajectory.txt holds the map that tracked the most frames, trajectory_map<id>.txt the
 // other, and every line is an OK frame of that map in the state log. (Without relocalization
 // and without loop closing, which would merge the maps, the blackout leaves two maps.)
+// An exception in a worker thread (injected through DARKSLAM_INJECT_FAULT, see slam/worker.h)
+// stops the run with a clear error and exit 1, and the outputs written are complete files for
+// the frames up to there.
+TEST(RunCli, AWorkerThreadsExceptionStopsTheRunWithValidOutputs) {
+  DARKSLAM_REQUIRE_SHARED();
+  for (const std::string worker : {"local mapping", "loop closing"}) {
+    test::TempDir dir;
+    const auto r = test::run_command("DARKSLAM_INJECT_FAULT='" + worker + ":3' " + exe() + " run --dataset tum:" + tum() +
+                                     " --out " + (dir / "out").string() + " --max-frames 200 --seed 1 -q");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("the " + worker + " thread failed: injected fault"), std::string::npos) << r.output;
+    const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+    EXPECT_NE(j.value("failure", "").find(worker), std::string::npos) << j.dump();
+    const auto states = io::read_state_log(dir / "out" / "states.txt");
+    EXPECT_EQ(j["frames"], states.size());
+    EXPECT_LT(states.size(), 200u) << "the run stopped at the failure";
+    EXPECT_NO_THROW(io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum));
+  }
+}
+
 TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
   DARKSLAM_REQUIRE_SHARED();
   test::TempDir dir;
