@@ -171,7 +171,7 @@ void BM_OpenCvDnn(benchmark::State& state, const std::string& model) {
 const int kRegistered = [] {
   const std::vector<std::string> specs{
       "auto", "none", "gamma:2", "gamma:4", "hist", "clahe",
-      "sci:easy", "sci:medium", "sci:difficult", "zerodcepp:scale=12", "zerodcepp:scale=8", "zerodce",
+      "sci:easy", "sci:medium", "sci:difficult", "zerodcepp:scale=12", "zerodcepp:scale=8", "zerodce", "learned:darkslam_gan",
       "none+denoise=bilateral", "none+denoise=guided", "none+denoise=nlm", "none+denoise=temporal",
       "sci:medium+denoise=bilateral", "sci:medium+denoise=temporal"};
   for (const auto& spec : specs) {
@@ -179,7 +179,7 @@ const int kRegistered = [] {
     if (spec == "zerodce" || spec.find("nlm") != std::string::npos) b->MinTime(2.0);
   }
   const fs::path onnx = shared_dir() / "models" / "test" / "egan_like_w4.onnx";
-  for (const std::string spec : {"auto", "sci:medium", "sci:medium+denoise=bilateral"}) {
+  for (const std::string spec : {"auto", "sci:medium", "sci:medium+denoise=bilateral", "learned:darkslam_gan"}) {
     benchmark::RegisterBenchmark((spec + " (extreme frame)").c_str(), BM_EnhanceExtreme, spec)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();

@@ -14,3 +14,7 @@ foreach(module common io geometry enhance feature place eval sim bench optimize 
     add_subdirectory(${module})
   endif()
 endforeach()
+# The trainer's tests, when it is built (libtorch found).
+if(TARGET darkslam_train)
+  add_subdirectory(train)
+endif()

@@ -28,4 +28,8 @@ struct Registration {
 // All registered commands, sorted by name.
 std::vector<CommandSpec> registered_commands();
 
+// `darkslam train-enhancer ARGS` replaces this process with darkslam-train-enhancer ARGS
+// (cmd_train_enhancer.cpp); Error when this build has none.
+[[noreturn]] void exec_train_enhancer(int argc, char** argv);
+
 }  // namespace darkslam::app

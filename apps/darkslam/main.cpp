@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <map>
 
@@ -14,6 +15,14 @@
 
 int main(int argc, char** argv) {
   using namespace darkslam;
+  if (argc > 1 && std::strcmp(argv[1], "train-enhancer") == 0) {
+    try {
+      app::exec_train_enhancer(argc, argv);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 1;
+    }
+  }
   CLI::App app{"DarkSLAM: monocular visual SLAM that keeps working in low light"};
   app.name("darkslam");
   app.require_subcommand(1);

@@ -22,3 +22,6 @@ darkslam_module(enhance
 if(DARKSLAM_ENHANCE_X86)
   target_compile_definitions(darkslam_enhance PRIVATE DARKSLAM_NN_X86=1)
 endif()
+# The installed models (data/models, see cmake/install.cmake).
+target_compile_definitions(darkslam_enhance PRIVATE
+  DARKSLAM_INSTALL_MODELS_DIR="${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/darkslam/models")

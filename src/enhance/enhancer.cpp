@@ -125,6 +125,18 @@ const std::vector<MethodDef>& methods() {
          p.finish();
          return make_learned(make_zerodcepp(load_model_weights(resolve_models_dir(o.models_dir), "zerodcepp"), scale));
        }},
+      {{"learned", "model (required; positional: learned:MODEL): a weight manifest MODEL.json written by darkslam "
+        "train-enhancer, or the name of a shipped one (learned:darkslam_gan, data/models/), scale=0 (the network "
+        "runs at 1/scale; 0: the image's longer side / 53, e.g. 12 at 640x480, as trained)",
+        "DarkSLAM's own enhancer (darkslam train-enhancer: Zero-DCE++'s topology, EnlightenGAN + zero-reference + "
+        "task losses); the shipped darkslam_gan is CC BY 4.0, see README"},
+       {"model"},
+       [](ParamReader& p, const EnhancerOptions&) {
+         const std::string model = p.required_text("model");
+         const int scale = p.integer("scale", 0, 0, 64);
+         p.finish();
+         return make_learned(make_trained_curve_model(model, scale));
+       }},
       {{"sci", "level=medium (easy, medium or difficult; positional: sci:easy)",
         "SCI (CVPR 2022), weights sci_LEVEL.json/.f32.bin; MIT"},
        {"level"},

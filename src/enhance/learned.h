@@ -40,7 +40,12 @@ class LearnedModel {
 };
 
 std::unique_ptr<LearnedModel> make_zerodce(const WeightFile& weights);
+// scale 0: the image's longer side / 53.3, rounded (12 at 640x480), the resolution
+// darkslam train-enhancer trains at.
 std::unique_ptr<LearnedModel> make_zerodcepp(const WeightFile& weights, int scale);
+// A model of darkslam train-enhancer: `model` is a manifest path (ends in .json) or the name of a
+// shipped model (shipped_model_path). Error naming it when it is missing or of another kind.
+std::unique_ptr<LearnedModel> make_trained_curve_model(const std::string& model, int scale);
 // level: easy, medium or difficult (only names the spec; the weights decide).
 std::unique_ptr<LearnedModel> make_sci(const WeightFile& weights, const std::string& level);
 

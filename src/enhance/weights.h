@@ -47,4 +47,8 @@ std::filesystem::path resolve_models_dir(const std::filesystem::path& configured
 // DIR/NAME.json, with an Error that says where it looked and how to point elsewhere.
 WeightFile load_model_weights(const std::filesystem::path& models_dir, const std::string& name);
 
+// A model shipped with DarkSLAM (data/models/NAME.json): beside the binary this code is in
+// (build/bin, build/lib, PREFIX/share/darkslam/models), then ./data/models. Empty when absent.
+std::filesystem::path shipped_model_path(const std::string& name);
+
 }  // namespace darkslam::enhance

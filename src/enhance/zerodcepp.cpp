@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 
 #include "common/error.h"
 #include "enhance/learned.h"
@@ -74,7 +75,7 @@ void corner_taps(int in, int out, Taps& t) {
 class ZeroDcePP : public LearnedModel {
  public:
   ZeroDcePP(const WeightFile& w, int scale) : scale_(scale) {
-    if (scale < 1) fail("zerodcepp: scale must be >= 1, got {}", scale);
+    if (scale < 0) fail("zerodcepp: scale must be >= 0 (0: from the image size), got {}", scale);
     e1_ = SeparableConv(w, "e_conv1", 3, kChannels);
     e2_ = SeparableConv(w, "e_conv2", kChannels, kChannels);
     e3_ = SeparableConv(w, "e_conv3", kChannels, kChannels);
@@ -84,13 +85,17 @@ class ZeroDcePP : public LearnedModel {
     e7_ = SeparableConv(w, "e_conv7", 2 * kChannels, 3);
   }
 
-  std::string spec() const override { return "zerodcepp:scale=" + std::to_string(scale_); }
+  std::string spec() const override {
+    return spec_.empty() ? "zerodcepp:scale=" + std::to_string(scale_) : spec_;
+  }
+  void set_spec(std::string spec) { spec_ = std::move(spec); }
   Rounding rounding() const override { return Rounding::Nearest; }
 
   void run(const cv::Mat& in, const OutputRows& out) override {
     const int h = in.rows, w = in.cols;
     const bool gray = in.channels() == 1;
-    const int hs = std::max(1, h / scale_), ws = std::max(1, w / scale_);
+    const int scale = scale_ > 0 ? scale_ : std::max(1, static_cast<int>(std::lround(std::max(h, w) / kTrainedCells)));
+    const int hs = std::max(1, h / scale), ws = std::max(1, w / scale);
     downscale(in, hs, ws);
     network(gray);
     upscale_columns(w);
@@ -204,7 +209,10 @@ class ZeroDcePP : public LearnedModel {
     }
   }
 
+  // The trained models' network width: 320-px images at 1/6 (darkslam train-enhancer's defaults).
+  static constexpr double kTrainedCells = 320.0 / 6.0;
   int scale_;
+  std::string spec_;
   SeparableConv e1_, e2_, e3_, e4_, e5_, e6_, e7_;
   nn::FeatureMap x_, x1_, x2_, x3_, x4_, x5_, x6_, dw3_, dw32_, dw64_, r_;
   Taps down_rows_, down_cols_, rows_, cols_;
@@ -215,6 +223,26 @@ class ZeroDcePP : public LearnedModel {
 
 std::unique_ptr<LearnedModel> make_zerodcepp(const WeightFile& weights, int scale) {
   return std::make_unique<ZeroDcePP>(weights, scale);
+}
+
+std::unique_ptr<LearnedModel> make_trained_curve_model(const std::string& model, int scale) {
+  std::filesystem::path manifest(model);
+  if (manifest.extension() != ".json") {
+    manifest = shipped_model_path(model);
+    if (manifest.empty()) {
+      fail("learned:{}: no shipped model of that name (data/models/{}.json); give a path to MODEL.json", model, model);
+    }
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(manifest, ec)) fail("learned:{}: {} does not exist", model, manifest.string());
+  const WeightFile w = WeightFile::load(manifest);
+  if (w.model() != "darkslam-curve-gan") {
+    fail("learned:{}: {} holds a '{}' model, expected one written by darkslam train-enhancer (darkslam-curve-gan)", model,
+         manifest.string(), w.model());
+  }
+  auto m = std::make_unique<ZeroDcePP>(w, scale);
+  m->set_spec("learned:" + model + (scale > 0 ? ",scale=" + std::to_string(scale) : ""));
+  return m;
 }
 
 }  // namespace darkslam::enhance

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include <fstream>
 
@@ -184,4 +185,24 @@ TEST(WeightFile, ModelsDirFromOptionsThenEnvironment) {
   unsetenv("DARKSLAM_MODELS");
   EXPECT_EQ(resolve_models_dir(""), fs::path("../shared/models"));
   if (old) setenv("DARKSLAM_MODELS", saved.c_str(), 1);
+}
+
+// The shipped enhancer (data/models/darkslam_gan, darkslam train-enhancer): found by name, says
+// how it was trained, and lifts a dark frame towards mid-grey without clipping it.
+TEST(WeightFile, ShippedModelLoadsByNameAndBrightens) {
+  const auto manifest = darkslam::enhance::shipped_model_path("darkslam_gan");
+  ASSERT_FALSE(manifest.empty()) << "data/models/darkslam_gan.json not found";
+  std::ifstream in(manifest);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j.at("model"), "darkslam-curve-gan");
+  EXPECT_NE(j.at("provenance").at("command").get<std::string>().find("train-enhancer"), std::string::npos);
+  auto e = darkslam::enhance::make_enhancer("learned:darkslam_gan");
+  cv::Mat dark(240, 320, CV_8UC1);
+  cv::randu(dark, 0, 16);  // a dark, textured frame (mean 7.5 DN)
+  darkslam::enhance::EnhanceOutput out;
+  e->apply(dark, out);
+  ASSERT_EQ(out.gray.size(), dark.size());
+  const double mean = cv::mean(out.gray)[0];
+  EXPECT_GT(mean, 3.0 * cv::mean(dark)[0]);
+  EXPECT_LT(mean, 200.0);
 }
