@@ -15,9 +15,13 @@
 
 int main(int argc, char** argv) {
   using namespace darkslam;
-  if (argc > 1 && std::strcmp(argv[1], "train-enhancer") == 0) {
+  // `darkslam [GLOBAL FLAGS] train-enhancer ARGS` is the trainer's, all of it: hand it over
+  // before CLI11 sees ARGS (the global flags do not apply to it).
+  int first = 1;
+  while (first < argc && argv[first][0] == '-') ++first;
+  if (first < argc && std::strcmp(argv[first], "train-enhancer") == 0) {
     try {
-      app::exec_train_enhancer(argc, argv);
+      app::exec_train_enhancer(argc - first + 1, argv + first - 1);
     } catch (const Error& e) {
       std::fprintf(stderr, "error: %s\n", e.what());
       return 1;

@@ -1,7 +1,5 @@
 #include "enhance/weights.h"
 
-#include <dlfcn.h>
-
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
@@ -12,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/data_files.h"
 #include "common/error.h"
 
 namespace fs = std::filesystem;
@@ -141,23 +140,12 @@ WeightFile load_model_weights(const fs::path& models_dir, const std::string& nam
 }
 
 fs::path shipped_model_path(const std::string& name) {
-  const fs::path file = fs::path(name + ".json");
-  std::error_code ec;
-  std::vector<fs::path> places;
-  Dl_info info{};
-  if (dladdr(reinterpret_cast<void*>(&shipped_model_path), &info) != 0 && info.dli_fname) {
-    const fs::path dir = fs::weakly_canonical(fs::path(info.dli_fname), ec).parent_path();
-    places.push_back(dir / ".." / ".." / "data" / "models" / file);           // build/bin, build/lib
-    places.push_back(dir / ".." / "share" / "darkslam" / "models" / file);  // PREFIX/bin, PREFIX/lib
-  }
 #ifdef DARKSLAM_INSTALL_MODELS_DIR
-  places.push_back(fs::path(DARKSLAM_INSTALL_MODELS_DIR) / file);
+  const fs::path install_dir(DARKSLAM_INSTALL_MODELS_DIR);
+#else
+  const fs::path install_dir;
 #endif
-  places.push_back(fs::current_path(ec) / "data" / "models" / file);
-  for (const auto& p : places) {
-    if (fs::is_regular_file(p, ec)) return p.lexically_normal();
-  }
-  return {};
+  return find_shipped_file("models", name + ".json", install_dir);
 }
 
 }  // namespace darkslam::enhance

@@ -1,35 +1,22 @@
 #include "slam/place_recognition.h"
 
-#include <dlfcn.h>
-
 #include <algorithm>
 #include <cstdlib>
 #include <map>
 #include <set>
 
+#include "common/data_files.h"
+
 namespace darkslam::slam {
 
 std::filesystem::path default_vocabulary_path() {
-  namespace fs = std::filesystem;
-  if (const char* env = std::getenv("DARKSLAM_VOCAB"); env && *env) return fs::path(env);
-  const fs::path name = fs::path("data") / "vocab" / "darkslam_k10_L5.dsv";
-  std::error_code ec;
-  // The binary this code is in: the darkslam executable, libdarkslam.so or the Python module.
-  std::vector<fs::path> places;
-  Dl_info info{};
-  if (dladdr(reinterpret_cast<void*>(&default_vocabulary_path), &info) != 0 && info.dli_fname) {
-    const fs::path dir = fs::weakly_canonical(fs::path(info.dli_fname), ec).parent_path();
-    places.push_back(dir / ".." / ".." / name);  // build/bin/darkslam, build/lib/libdarkslam.so
-    places.push_back(dir / ".." / "share" / "darkslam" / "vocab" / name.filename());  // PREFIX/bin, PREFIX/lib
-  }
+  if (const char* env = std::getenv("DARKSLAM_VOCAB"); env && *env) return std::filesystem::path(env);
 #ifdef DARKSLAM_INSTALL_VOCAB_DIR
-  places.push_back(fs::path(DARKSLAM_INSTALL_VOCAB_DIR) / name.filename());  // the install prefix's
+  const std::filesystem::path install_dir(DARKSLAM_INSTALL_VOCAB_DIR);
+#else
+  const std::filesystem::path install_dir;
 #endif
-  places.push_back(fs::current_path(ec) / name);
-  for (const auto& p : places) {
-    if (fs::is_regular_file(p, ec)) return p.lexically_normal();
-  }
-  return {};
+  return find_shipped_file("vocab", "darkslam_k10_L5.dsv", install_dir);
 }
 
 BowData compute_bow(const place::Vocabulary& vocabulary, const cv::Mat& descriptors) {
