@@ -86,9 +86,16 @@ nlohmann::json run(const RunOptions& o) {
   while (current) {
     if ((failure = system.worker_failure())) break;  // a mapping thread died: stop, write what there is
     PreparedFrame& f = *current;
-    const FrameStep step = stepper.track(f, clock, [&] {
-      if (lookahead) lookahead->start([&prepare, ahead = stepper.extract_ahead()] { return prepare(ahead); });
-    });
+    FrameStep step;
+    try {
+      step = stepper.track(f, clock, [&] {
+        if (lookahead) lookahead->start([&prepare, ahead = stepper.extract_ahead()] { return prepare(ahead); });
+      });
+    } catch (const slam::WorkerFailed&) {  // the thread died after the check above
+      failure = system.worker_failure();
+      if (lookahead && lookahead->running()) lookahead->get();  // the next frame's job uses the source
+      break;
+    }
     const Recorder& recorder = stepper.recorder();
     const auto m = system.current_map();
     progress.update(recorder.frames(), fmt::format("{} | tracked {} | map {}: {} kf, {} pts",

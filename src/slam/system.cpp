@@ -82,7 +82,7 @@ std::optional<std::string> System::worker_failure() const {
 }
 
 FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index, ExtractedFrame extracted) {
-  if (auto f = worker_failure()) fail("frame {}: {}", index, *f);
+  if (auto f = worker_failure()) throw WorkerFailed(fmt::format("frame {}: {}", index, *f));
   FrameResult r;
   if (!extracted.features || extracted.for_initialization != initializing()) {
     extracted = extract(gray, index, initializing());

@@ -9,6 +9,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include "common/error.h"
 #include "feature/orb_extractor.h"
 #include "geometry/camera.h"
 #include "io/trajectory.h"
@@ -56,6 +57,13 @@ struct FinalBaStats {
   size_t keyframes = 0;
   size_t points = 0;
   double ms = 0;
+};
+
+// Thrown by System::process when a mapping thread has died (worker_failure()): the run cannot go
+// on, but what was tracked up to there is sound and can still be written.
+class WorkerFailed : public Error {
+ public:
+  using Error::Error;
 };
 
 class System {
