@@ -15,6 +15,7 @@ option(DARKSLAM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DARKSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(DARKSLAM_WERROR "Treat warnings as errors" OFF)
 option(DARKSLAM_BUILD_PYTHON "Build the Python module darkslam (needs pybind11-dev and python3-dev)" ON)
+option(DARKSLAM_FUZZ "Build the libFuzzer targets in fuzz/ (clang-14 with -fsanitize=fuzzer; scripts/fuzz)" OFF)
 option(DARKSLAM_BUILD_TRAINING "Build darkslam-train-enhancer when libtorch is found (scripts/install-deps --train)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
@@ -68,6 +69,10 @@ include(cmake/install.cmake)
 if(DARKSLAM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(DARKSLAM_FUZZ OR DARKSLAM_BUILD_TESTS)
+  add_subdirectory(fuzz)
 endif()
 
 if(DARKSLAM_BUILD_BENCHMARKS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")

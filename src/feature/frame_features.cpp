@@ -28,6 +28,10 @@ void check_inputs(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& des
     if (kp.octave < 0 || kp.octave >= levels.n_levels) {
       fail("frame features: keypoint octave {} outside the {} pyramid levels", kp.octave, levels.n_levels);
     }
+    if (!std::isfinite(kp.pt.x) || !std::isfinite(kp.pt.y) || !std::isfinite(kp.angle) || !std::isfinite(kp.size)) {
+      fail("frame features: keypoint at ({}, {}) with size {} and angle {}: not finite", kp.pt.x, kp.pt.y, kp.size,
+           kp.angle);
+    }
   }
 }
 }  // namespace
@@ -69,6 +73,9 @@ FrameFeatures FrameFeatures::restore(std::vector<cv::KeyPoint> keypoints, std::v
   if (undistorted_px.size() != keypoints.size()) {
     fail("frame features: {} undistorted points for {} keypoints", undistorted_px.size(), keypoints.size());
   }
+  for (const Vec2& px : undistorted_px) {
+    if (!px.allFinite()) fail("frame features: undistorted point ({}, {}) is not finite", px.x(), px.y());
+  }
   FrameFeatures f;
   f.keypoints = std::move(keypoints);
   f.undistorted_px = std::move(undistorted_px);
@@ -79,16 +86,23 @@ FrameFeatures FrameFeatures::restore(std::vector<cv::KeyPoint> keypoints, std::v
   return f;
 }
 
-int FrameFeatures::cell_x(double x) const {
-  return std::clamp(static_cast<int>(std::floor((x - bounds.min_x) * inv_cell_w_)), 0, kGridCols - 1);
+namespace {
+// The cell of a coordinate already scaled to cells, clamped before the conversion: a point far
+// outside the bounds (or NaN, which goes to 0) must not overflow the int.
+int clamp_cell(double c, int n) {
+  if (c >= n - 1.0) return n - 1;
+  return c > 0.0 ? static_cast<int>(c) : 0;
 }
-int FrameFeatures::cell_y(double y) const {
-  return std::clamp(static_cast<int>(std::floor((y - bounds.min_y) * inv_cell_h_)), 0, kGridRows - 1);
-}
+}  // namespace
+
+int FrameFeatures::cell_x(double x) const { return clamp_cell(std::floor((x - bounds.min_x) * inv_cell_w_), kGridCols); }
+int FrameFeatures::cell_y(double y) const { return clamp_cell(std::floor((y - bounds.min_y) * inv_cell_h_), kGridRows); }
 
 void FrameFeatures::assign_grid() {
   const double w = bounds.max_x - bounds.min_x, h = bounds.max_y - bounds.min_y;
-  if (!(w > 0 && h > 0)) fail("frame features: empty image bounds {}x{}", w, h);
+  if (!(w > 0 && h > 0) || !std::isfinite(w) || !std::isfinite(h)) {
+    fail("frame features: image bounds {}x{} (expected a finite, non-empty area)", w, h);
+  }
   inv_cell_w_ = kGridCols / w;
   inv_cell_h_ = kGridRows / h;
   const size_t n_cells = static_cast<size_t>(kGridCols) * kGridRows;

@@ -8,7 +8,10 @@ namespace darkslam::feature {
 
 ScaleLevels::ScaleLevels(int levels, double factor) : n_levels(levels), scale_factor(factor) {
   if (levels < 1) fail("scale pyramid: {} levels (expected at least 1)", levels);
-  if (!(factor > 1.0)) fail("scale pyramid: scale factor {} (expected a value above 1)", factor);
+  if (!(factor > 1.0) || !std::isfinite(std::pow(factor, levels - 1))) {
+    fail("scale pyramid: scale factor {} for {} levels (expected a value above 1 whose powers stay finite)", factor,
+         levels);
+  }
   scale.resize(levels);
   inv_scale.resize(levels);
   sigma2.resize(levels);

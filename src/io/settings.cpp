@@ -20,13 +20,15 @@ std::string strip_opencv_directive(std::string text) {
   return text;
 }
 
-void flatten(const YAML::Node& node, const std::string& prefix, std::map<std::string, std::pair<std::string, size_t>>& out) {
+void flatten(const std::filesystem::path& file, const YAML::Node& node, const std::string& prefix,
+             std::map<std::string, std::pair<std::string, size_t>>& out) {
   for (const auto& kv : node) {
+    const size_t line = static_cast<size_t>(kv.first.Mark().line + 1);
+    if (!kv.first.IsScalar()) throw ParseError(file, line, "expected a plain key (a name), got a map or a list");
     const std::string key = prefix.empty() ? kv.first.as<std::string>() : prefix + "." + kv.first.as<std::string>();
     const YAML::Node& value = kv.second;
-    const size_t line = static_cast<size_t>(kv.first.Mark().line + 1);
     if (value.IsMap()) {
-      flatten(value, key, out);
+      flatten(file, value, key, out);
     } else if (value.IsScalar()) {
       out[key] = {value.as<std::string>(), line};
     } else {
@@ -53,7 +55,11 @@ Settings Settings::load(const std::filesystem::path& file) {
   if (root.IsNull()) return s;
   if (!root.IsMap()) throw ParseError(file, 1, "expected a map of 'Key: value' settings");
   std::map<std::string, std::pair<std::string, size_t>> flat;
-  flatten(root, "", flat);
+  try {
+    flatten(file, root, "", flat);
+  } catch (const YAML::Exception& e) {
+    throw ParseError(file, static_cast<size_t>(e.mark.line + 1), "invalid YAML: " + e.msg);
+  }
   for (auto& [k, v] : flat) s.values_[k] = Entry{v.first, v.second};
   return s;
 }

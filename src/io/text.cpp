@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "common/error.h"
@@ -95,6 +96,8 @@ bool parse_seconds_ns(std::string_view text, int64_t& t_ns) {
     for (size_t i = 0; i < 9; ++i) frac = frac * 10 + (i < frac_part.size() ? frac_part[i] - '0' : 0);
     // Round half up on the tenth digit (sub-nanosecond digits are rare and meaningless).
     if (frac_part.size() > 9 && frac_part[9] >= '5') ++frac;
+    // 9223372036 s is the most an int64 of nanoseconds holds (year 2262).
+    if (sec > std::numeric_limits<int64_t>::max() / 1'000'000'000 - 1) return false;
     t_ns = sec * 1'000'000'000 + frac;
     if (negative) t_ns = -t_ns;
     return true;

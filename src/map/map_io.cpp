@@ -412,6 +412,9 @@ std::shared_ptr<Map> deserialize_map(std::span<const uint8_t> bytes, const std::
     d.n_found = r.i32();
     const uint64_t ref_id = r.u64();
     if (!p_w.allFinite()) fail("{}: corrupt: map point {} has a non-finite position", what, id);
+    if (!d.normal.allFinite() || !std::isfinite(d.min_distance) || !std::isfinite(d.max_distance)) {
+      fail("{}: corrupt: map point {} has a non-finite viewing direction or distance range", what, id);
+    }
     if (id >= next_point_id) fail("{}: corrupt: point id {} is not below the next point id {}", what, id, next_point_id);
     auto p = std::make_shared<MapPoint>(id, p_w, first_kf);
     const size_t n_obs = r.count(r.u32(), 12, "observations");

@@ -280,7 +280,7 @@ void LoopClosing::start_global_ba(const std::shared_ptr<map::Map>& map) {
     try {
       run_global_ba(map);
     } catch (const std::exception& e) {
-      std::lock_guard lock(gba_failure_mutex_);  // not gba_mutex_: a join under it waits for this thread
+      std::lock_guard failure_lock(gba_failure_mutex_);  // not gba_mutex_: a join under it waits for this thread
       gba_failure_ = std::string("the global bundle adjustment thread failed: ") + e.what();
     }
   });

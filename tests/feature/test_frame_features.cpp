@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "common/error.h"
@@ -67,4 +69,24 @@ TEST(FrameFeatures, RejectsInconsistentInput) {
   kps[1].octave = 0;
   EXPECT_THROW(test::make_features(kps, cv::Mat(2, 16, CV_8U, cv::Scalar(0))), Error);
   EXPECT_NO_THROW(test::make_features(kps, test::random_descriptors(2, rng)));
+}
+
+// Found by fuzz_map: a map file's keypoints and bounds are outside input; NaN or huge values
+// must be refused (they overflowed the grid's int cell index).
+TEST(FrameFeatures, RestoreRefusesNonFiniteInput) {
+  std::mt19937 rng(7);
+  const std::vector<cv::KeyPoint> kps = {test::keypoint(10, 10, 0), test::keypoint(20, 20, 0)};
+  const ScaleLevels levels(8, 1.2);
+  const ImageBounds bounds{0, 640, 0, 480};
+  auto restore = [&](std::vector<Vec2> und, ImageBounds b) {
+    return FrameFeatures::restore(kps, std::move(und), test::random_descriptors(2, rng), levels, b);
+  };
+  EXPECT_NO_THROW(restore({{10, 10}, {20, 20}}, bounds));
+  EXPECT_THROW(restore({{10, 10}, {std::nan(""), 20}}, bounds), Error);
+  EXPECT_THROW(restore({{10, 10}, {20, 20}}, ImageBounds{0, std::numeric_limits<double>::infinity(), 0, 480}), Error);
+  // Far outside the bounds but finite: kept (in a border cell), found by no query near the image.
+  const FrameFeatures far = restore({{10, 10}, {1.5e303, -1e300}}, bounds);
+  EXPECT_TRUE(far.features_in_area(639, 1, 5).empty());
+  EXPECT_EQ(far.features_in_area(10, 10, 1).size(), 1u);
+  EXPECT_THROW(ScaleLevels(8, 1e300), Error);
 }

@@ -115,4 +115,12 @@ TEST(Settings, BadValuesNameFileLineAndKey) {
   test::write_file(dir / "y.yaml", "Camera.fx: [1, 2\n");
   EXPECT_THROW(Settings::load(dir / "y.yaml"), ParseError);
   EXPECT_THROW(Settings::load(dir / "none.yaml"), Error);
+  // Found by fuzz_settings: a key that is itself a map escaped as a yaml-cpp exception.
+  test::write_file(dir / "k.yaml", "Camera.fx: 500\n{a: 1}: 2\n");
+  try {
+    Settings::load(dir / "k.yaml");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("k.yaml:2: expected a plain key"), std::string::npos) << e.what();
+  }
 }

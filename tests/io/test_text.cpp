@@ -20,6 +20,12 @@ TEST(Timestamps, DecimalSecondsAreExact) {
   EXPECT_FALSE(parse_seconds_ns("12a", t));
   EXPECT_FALSE(parse_seconds_ns("", t));
   EXPECT_FALSE(parse_seconds_ns("nan", t));
+  // Found by fuzz_datasets: ten digits of seconds beyond what int64 nanoseconds hold (year
+  // 2262) overflowed; they are refused, as the same value in scientific notation was.
+  EXPECT_FALSE(parse_seconds_ns("9305031229.528748", t));
+  EXPECT_FALSE(parse_seconds_ns("-9305031229", t));
+  ASSERT_TRUE(parse_seconds_ns("9223372035.5", t));
+  EXPECT_EQ(t, 9223372035500000000LL);
 }
 
 TEST(Timestamps, FormatRoundTrips) {
