@@ -305,13 +305,13 @@ std::shared_ptr<Map> deserialize_map(std::span<const uint8_t> bytes, const std::
   io::CameraParams run_cam = camera.params();
   run_cam.fx = camera.fx(), run_cam.fy = camera.fy(), run_cam.cx = camera.cx(), run_cam.cy = camera.cy();
   run_cam.width = camera.width(), run_cam.height = camera.height();
-  if (!same_camera(c, run_cam)) {
+  if (options.check_identity && !same_camera(c, run_cam)) {
     fail("{}: built for another camera ({}); this run's camera is {}", what, camera_text(c), camera_text(run_cam));
   }
   const place::Vocabulary* v = options.vocabulary;
   const uint32_t run_crc = v ? v->checksum() : 0;
   const uint64_t run_words = v ? v->n_words() : 0;
-  if (fi.vocabulary_words != run_words || fi.vocabulary_checksum != run_crc) {
+  if (options.check_identity && (fi.vocabulary_words != run_words || fi.vocabulary_checksum != run_crc)) {
     if (fi.vocabulary_words == 0) {
       fail("{}: built without a vocabulary; this run uses one (crc32 {:08x}, {} words): run with "
            "DarkSLAM.vocabulary: none, or build the map again",

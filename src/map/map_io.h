@@ -67,6 +67,9 @@ struct MapLoadOptions {
   // Called for every keyframe before it enters the map, to set its bag of words (so the map's
   // keyframe database is filled); unset: keyframes get no bag of words.
   std::function<void(KeyFrame&)> compute_bow;
+  // false: take the map whatever camera and vocabulary it was built with (`camera` and
+  // `vocabulary` are then not compared; for readers that only draw it, the web viewer).
+  bool check_identity = true;
 };
 
 // The bytes of a map file. The caller holds map.mutex().

@@ -51,6 +51,7 @@ PreparedFrame Frontend::prepare(SourceFrame source, std::optional<bool> extract_
   enhance::EnhanceOutput enhanced;
   enhancer_->apply_at(frame.image, frame.t_ns, enhanced);
   p.enhance_ms = clock.elapsed_ms();
+  p.raw = frame.image;
   p.gray = enhanced.gray;
   p.light = std::isnan(enhanced.light.exposure_dn) ? measure_light(frame.image) : enhanced.light;
   if (extract_for_init) p.extracted = system_->extract(p.gray, p.index, *extract_for_init);

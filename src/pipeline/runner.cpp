@@ -96,6 +96,7 @@ nlohmann::json run(const RunOptions& o) {
       if (lookahead && lookahead->running()) lookahead->get();  // the next frame's job uses the source
       break;
     }
+    if (o.observer) o.observer->on_frame(f, step, system);
     const Recorder& recorder = stepper.recorder();
     const auto m = system.current_map();
     progress.update(recorder.frames(), fmt::format("{} | tracked {} | map {}: {} kf, {} pts",

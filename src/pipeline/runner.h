@@ -11,6 +11,7 @@
 
 #include "io/dataset.h"
 #include "pipeline/frontend.h"
+#include "pipeline/observer.h"
 
 namespace darkslam::pipeline {
 
@@ -27,6 +28,7 @@ struct RunOptions {
   std::vector<Blackout> blackouts;
   std::string save_map;  // after the run, the current map to this file
   bool progress = true;  // a progress line on stderr
+  FrameObserver* observer = nullptr;  // called after every frame (the live viewer); not owned
 };
 
 // Runs to the end of the source (or Ctrl-C), writes the outputs into options.out and returns

@@ -14,6 +14,7 @@
 #include "geometry/camera.h"
 #include "io/trajectory.h"
 #include "map/map_io.h"
+#include "map/map_view.h"
 #include "place/vocabulary.h"
 #include "slam/local_mapping.h"
 #include "slam/loop_closing.h"
@@ -134,6 +135,11 @@ class System {
   MapSummary current_map() const;
   // The points of map `map_id` (default: the current map) in id order, copied under its lock.
   std::vector<MapPointView> map_points(std::optional<int> map_id = std::nullopt) const;
+  // A copy of the current map for drawing (points, keyframes, graph edges; map/map_view.h),
+  // taken under its lock. From the thread that calls process().
+  map::MapView current_map_view(int min_covisibility_weight = 15) const {
+    return map::view_of(*tracking_->map(), min_covisibility_weight);
+  }
   size_t n_maps() const { return tracking_->maps().size(); }
   MappingStats mapping_stats() const { return mapping_->stats(); }
   // Whether loops are closed (option on and a vocabulary loaded), and what it did.

@@ -272,12 +272,13 @@ void Tracking::remember_reference(Frame& frame, TrackOutcome& out) {
   last_T_c_r_ = *frame.T_c_w * frame.reference_keyframe->T_c_w().inverse();
   out.reference_keyframe = frame.reference_keyframe;
   out.T_c_r = last_T_c_r_;
-  if (!options_.refine_frame_poses) return;
   std::vector<size_t> inliers;
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& p = frame.points[i];
+    if (p && !p->bad() && !frame.outlier[i]) out.inlier_keypoints.push_back(static_cast<uint32_t>(i));
     if (p && !p->bad() && !frame.outlier[i] && p->id() <= UINT32_MAX) inliers.push_back(i);
   }
+  if (!options_.refine_frame_poses) return;
   // Evenly spread over the keypoints (which the extractor orders by level and cell).
   const size_t n = std::min(inliers.size(), static_cast<size_t>(options_.refine_max_observations));
   out.matches.reserve(n);

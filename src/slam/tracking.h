@@ -49,6 +49,9 @@ struct TrackOutcome {
   SE3 T_c_r;
   // When tracked and refine_frame_poses: up to refine_max_observations inlier matches.
   std::vector<FrameMatch> matches;
+  // When tracked: the keypoints (indices into the frame's features) matched to map points that
+  // pose optimization kept (the viewer draws them apart from the others).
+  std::vector<uint32_t> inlier_keypoints;
 };
 
 class Tracking {
