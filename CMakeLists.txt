@@ -31,7 +31,7 @@ darkslam_find_dependencies()
 
 # Modules, bottom-up (arrows point down only; see ../shared/DESIGN.md).
 # A folder that does not exist yet is simply skipped, so later work only adds folders.
-set(DARKSLAM_MODULES common io geometry enhance feature place eval sim bench optimize map slam pipeline)
+set(DARKSLAM_MODULES common io geometry enhance feature place eval sim bench optimize map slam pipeline view)
 foreach(module IN LISTS DARKSLAM_MODULES)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/CMakeLists.txt")
     add_subdirectory(src/${module})

@@ -8,6 +8,7 @@ install(TARGETS darkslam_shared EXPORT DarkSLAMTargets
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES include/darkslam/darkslam.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/darkslam)
 install(FILES data/vocab/darkslam_k10_L5.dsv DESTINATION ${CMAKE_INSTALL_DATADIR}/darkslam/vocab)
+install(DIRECTORY data/viewer/ DESTINATION ${CMAKE_INSTALL_DATADIR}/darkslam/viewer)
 install(DIRECTORY data/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/darkslam/models
         FILES_MATCHING PATTERN "*.json" PATTERN "*.f32.bin")
 

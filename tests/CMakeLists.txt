@@ -9,7 +9,7 @@ target_compile_definitions(darkslam_test_support PRIVATE
 darkslam_target_flags(darkslam_test_support)
 
 # One folder per module; each is owned by the module's author.
-foreach(module common io geometry enhance feature place eval sim bench optimize map slam apps api python)
+foreach(module common io geometry enhance feature place eval sim bench optimize map slam apps api python view)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()

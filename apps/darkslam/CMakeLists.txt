@@ -4,7 +4,7 @@ file(GLOB DARKSLAM_COMMAND_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR
 add_executable(darkslam main.cpp command.cpp ${DARKSLAM_COMMAND_SOURCES})
 target_include_directories(darkslam PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 set(DARKSLAM_APP_LIBS darkslam::common darkslam::io darkslam::geometry CLI11::CLI11 spdlog::spdlog opencv_core)
-foreach(module enhance feature place eval sim bench optimize map slam pipeline)
+foreach(module enhance feature place eval sim bench optimize map slam pipeline view)
   if(TARGET darkslam_${module})
     list(APPEND DARKSLAM_APP_LIBS darkslam::${module})
   endif()

@@ -9,6 +9,8 @@
 #include "command.h"
 #include "io/dataset.h"
 #include "pipeline/runner.h"
+#include "view/live_view.h"
+#include "view/server.h"
 
 namespace darkslam::app {
 namespace {
@@ -33,6 +35,7 @@ struct RunArgs {
   std::string load_map;
   bool localize_only = false;
   std::vector<std::string> blackout;  // "START:SECONDS" from the first frame
+  std::string view;                   // [HOST:]PORT of the live viewer (empty: none)
 };
 
 // "WxH" -> size; an empty string when valid, else what is wrong (CLI11 validator).
@@ -115,6 +118,18 @@ int run(const RunArgs& a) {
   for (size_t i = 0; i < a.blackout.size(); ++i) pipeline::parse_blackout(a.blackout[i], &o.blackouts[i]);  // validated
   o.save_map = a.save_map;
   o.progress = !a.quiet;
+  // The viewer binds before the run starts (a port in use ends it at once) and stops after it.
+  std::shared_ptr<view::ViewState> state;
+  std::unique_ptr<view::Server> server;
+  std::unique_ptr<view::LiveView> live;
+  if (!a.view.empty()) {
+    view::Endpoint e;
+    view::parse_endpoint(a.view, &e);  // validated by CLI11
+    state = std::make_shared<view::ViewState>();
+    server = std::make_unique<view::Server>(e, state);
+    live = std::make_unique<view::LiveView>(state);
+    o.observer = live.get();
+  }
   print_report(a, pipeline::run(o));
   return 0;
 }
@@ -175,6 +190,11 @@ RunFn setup(CLI::App& sub) {
                  "by black images, to test relocalization; repeatable. summary.json then reports, per blackout, the "
                  "frames until tracking resumed and whether in the same map")
       ->check(CLI::Validator([](std::string& v) { return pipeline::parse_blackout(v, nullptr); }, "START:SECONDS"));
+  sub.add_option("--view", a->view,
+                 "[HOST:]PORT — serve the web viewer while the run goes (map points, keyframes, trajectory, the "
+                 "current frame raw and enhanced with its keypoints, state, light, timings); HOST defaults to "
+                 "127.0.0.1 (this machine only), another host is said in the log; PORT 0 takes any free port")
+      ->check(CLI::Validator([](std::string& v) { return view::parse_endpoint(v, nullptr); }, "[HOST:]PORT"));
   sub.add_flag("-q,--quiet", a->quiet, "No progress line");
   return [a] { return run(*a); };
 }
