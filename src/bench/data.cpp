@@ -129,6 +129,7 @@ std::vector<PreparedSequence> prepare_sequences(const Suite& suite, const DataOp
     const fs::path tum_gt = dataset->root() / "groundtruth.txt";
     if (dataset->kind() == io::DatasetKind::Tum && fs::exists(tum_gt)) {
       p.ground_truth = eval::read_trajectory_for_eval(tum_gt, io::TrajectoryFormat::Tum, true);
+      p.ground_truth_file = fs::absolute(tum_gt);
     } else {
       p.ground_truth = dataset->ground_truth();
     }

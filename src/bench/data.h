@@ -31,6 +31,9 @@ struct PreparedSequence {
   size_t max_frames = 0;            // effective limit; 0: all
   std::vector<int64_t> frame_times_ns;   // the frames a run processes (after max_frames)
   std::optional<io::Trajectory> ground_truth;
+  // The ground-truth file as `darkslam eval --gt` and `darkslam view --gt` read it (absolute):
+  // TUM layouts' groundtruth.txt; empty for layouts whose ground truth is converted on reading.
+  std::filesystem::path ground_truth_file;
   double duration_s() const;        // last minus first frame time
 };
 

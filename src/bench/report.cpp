@@ -69,6 +69,27 @@ std::string table_header(const std::string& first, const std::vector<std::string
   return out + "\n";
 }
 
+
+// Per run, the command that opens it in the web viewer (darkslam view), ground truth aligned
+// as the scores were.
+std::string views_section(const ReportContext& ctx, const std::vector<RunRecord>& runs) {
+  if (runs.empty()) return {};
+  std::string md = "## Viewing the runs\n\nEach run in the web viewer (map, keyframes, trajectory coloured by its error "
+                   "against the ground truth; then open the address it prints, or add `--snapshot FILE.png`), from the "
+                   "benchmark's output folder (runs that did not finish cleanly are left out):\n\n| sequence | enhancer | run | command |\n|---|---|---:|---|\n";
+  for (const auto& r : runs) {
+    if (r.status != RunStatus::Ok || r.folder.empty()) continue;  // no outputs to view
+    const auto seq = std::find_if(ctx.sequences.begin(), ctx.sequences.end(),
+                                  [&](const SequenceInfo& s) { return s.name == r.sequence; });
+    const std::string gt = seq != ctx.sequences.end() && !seq->ground_truth_file.empty()
+                               ? " --gt " + seq->ground_truth_file
+                               : std::string();
+    md += fmt::format("| {} | {} | {} | `darkslam view {}{}` |\n", md_escape(r.sequence), md_escape(r.enhancer), r.run,
+                      r.folder.string(), gt);
+  }
+  return md + "\n";
+}
+
 }  // namespace
 
 std::optional<Range> range_of(const std::vector<double>& values) {
@@ -298,6 +319,7 @@ std::string format_report(const ReportContext& ctx, const std::vector<RunRecord>
     md += "\n";
   }
 
+  md += views_section(ctx, runs);
   md += "## Sequences\n\n| sequence | group | level | frames | dataset | scoring |\n|---|---|---|---:|---|---|\n";
   for (const auto& s : ctx.sequences) {
     md += fmt::format("| {} | {} | {} | {} | `{}` | {} |\n", md_escape(s.name), md_escape(s.group), md_escape(s.level),

@@ -41,6 +41,7 @@ std::vector<Cell> aggregate(const std::vector<RunRecord>& records, const std::ve
 struct SequenceInfo {
   std::string name, group, level, dataset, scoring;
   size_t frames = 0;
+  std::string ground_truth_file;  // for `darkslam view --gt` (empty: none as a file)
 };
 
 struct ReportContext {

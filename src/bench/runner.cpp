@@ -353,7 +353,8 @@ BenchSummary run_bench(const Suite& suite, const BenchOptions& o) {
   for (const auto& p : sequences) {
     names.push_back(p.sequence.name);
     ctx.sequences.push_back({p.sequence.name, p.sequence.group, p.sequence.level, p.dataset,
-                             describe_scoring(p.sequence.scoring), p.frame_times_ns.size()});
+                             describe_scoring(p.sequence.scoring), p.frame_times_ns.size(),
+                             p.ground_truth_file.string()});
   }
   const std::vector<Cell> cells = aggregate(runs, names, suite.enhancers);
 

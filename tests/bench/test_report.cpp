@@ -126,7 +126,7 @@ TEST(BenchReport, HasTableIAndTheLevelTables) {
   ReportContext ctx;
   ctx.suite = "test";
   ctx.command_line = "darkslam bench --suite test";
-  ctx.sequences = {{"s_dark", "g", "dark", "/d", "Sim(3)", 10}};
+  ctx.sequences = {{"s_dark", "g", "dark", "/d", "Sim(3)", 10, "/d/groundtruth.txt"}};
   ctx.enhancers = {"none", "sci:medium"};
   ctx.runs_per_cell = 5;
   ctx.planned_runs = 10;
@@ -141,6 +141,14 @@ TEST(BenchReport, HasTableIAndTheLevelTables) {
   EXPECT_NE(md.find("SLAM runs: 7 of 10 done (5 ok, 0 failed, 1 crashed, 1 timed out)"), std::string::npos) << md;
   EXPECT_NE(md.find("| s_dark | none | 4 | crashed | killed by SIGSEGV"), std::string::npos) << md;
   EXPECT_NE(md.find("| none | 1.00 | 10.00 | 7.00 | 18.00 | 3 |"), std::string::npos) << md;
+  // Every run, with the command that opens it in the viewer.
+  EXPECT_NE(md.find("## Viewing the runs"), std::string::npos) << md;
+  EXPECT_NE(md.find("| s_dark | none | 2 | `darkslam view runs/s_dark/none/run_2 --gt /d/groundtruth.txt` |"),
+            std::string::npos)
+      << md;
+  size_t views = 0;
+  for (size_t p = 0; (p = md.find("`darkslam view ", p)) != std::string::npos; ++p) ++views;
+  EXPECT_EQ(views, 5u) << "the 5 runs that finished cleanly: " << md;
 }
 
 TEST(BenchReport, CsvHasOneRowPerRunWithItsStatus) {
@@ -173,7 +181,7 @@ TEST(BenchReport, ResultsJsonHoldsRunsMatchesAndCells) {
   const auto records = hand_made();
   ReportContext ctx;
   ctx.suite = "test";
-  ctx.sequences = {{"s_dark", "g", "dark", "/d", "Sim(3)", 10}};
+  ctx.sequences = {{"s_dark", "g", "dark", "/d", "Sim(3)", 10, "/d/groundtruth.txt"}};
   ctx.enhancers = {"none", "sci:medium"};
   const auto cells = aggregate(records, {"s_dark"}, ctx.enhancers);
   const auto j = results_json(ctx, records, {}, cells);
