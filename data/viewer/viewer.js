@@ -311,8 +311,17 @@
   fetch('/state.json').then((r) => r.json()).then((s) => {
     draw(s);
     if (s.mode !== 'live') return;
+    // ?updates=N: stop following after N streamed updates, so that a headless browser (which
+    // waits while a request is open) can take its picture of a live run.
+    const stopAfter = Number(new URLSearchParams(window.location.search).get('updates')) || 0;
     const events = new EventSource('/events');
-    events.addEventListener('state', (e) => draw(JSON.parse(e.data)));
+    let streamed = 0;
+    events.addEventListener('state', (e) => {
+      draw(JSON.parse(e.data));
+      summary.streamed = ++streamed;
+      $('viewer-summary').textContent = JSON.stringify(summary);
+      if (stopAfter && streamed >= stopAfter) events.close();
+    });
     events.onerror = () => { $('mode').textContent = 'live run (disconnected: the run has ended?)'; };
   }).catch((e) => showError('cannot load the state: ' + e));
 })();

@@ -89,6 +89,7 @@ nlohmann::json run(const RunOptions& o) {
     FrameStep step;
     try {
       step = stepper.track(f, clock, [&] {
+        if (o.observer) o.observer->on_extracted(f);
         if (lookahead) lookahead->start([&prepare, ahead = stepper.extract_ahead()] { return prepare(ahead); });
       });
     } catch (const slam::WorkerFailed&) {  // the thread died after the check above

@@ -14,7 +14,6 @@
 #include "geometry/camera.h"
 #include "io/trajectory.h"
 #include "map/map_io.h"
-#include "map/map_view.h"
 #include "place/vocabulary.h"
 #include "slam/local_mapping.h"
 #include "slam/loop_closing.h"
@@ -135,11 +134,9 @@ class System {
   MapSummary current_map() const;
   // The points of map `map_id` (default: the current map) in id order, copied under its lock.
   std::vector<MapPointView> map_points(std::optional<int> map_id = std::nullopt) const;
-  // A copy of the current map for drawing (points, keyframes, graph edges; map/map_view.h),
-  // taken under its lock. From the thread that calls process().
-  map::MapView current_map_view(int min_covisibility_weight = 15) const {
-    return map::view_of(*tracking_->map(), min_covisibility_weight);
-  }
+  // The current map itself, for readers on other threads that copy it under its own mutex
+  // (map::view_of: the live viewer). Ask from the thread that calls process().
+  std::shared_ptr<const map::Map> current_map_ptr() const { return tracking_->map(); }
   size_t n_maps() const { return tracking_->maps().size(); }
   MappingStats mapping_stats() const { return mapping_->stats(); }
   // Whether loops are closed (option on and a vocabulary loaded), and what it did.

@@ -47,9 +47,9 @@ std::string command(const Profile& profile, const BrowserOptions& o, const std::
   return fmt::format(
       "{} --headless --no-sandbox --use-angle=swiftshader --enable-unsafe-swiftshader --hide-scrollbars "
       "--mute-audio --no-first-run --disable-extensions --disable-background-networking --user-data-dir={} "
-      "--window-size={},{} {}={} {} {}",
-      quoted(find_chromium().string()), quoted(profile.path().string()), o.width_px, o.height_px,
-      o.streaming ? "--timeout" : "--virtual-time-budget", o.budget_ms, action, quoted(url));
+      "--window-size={},{} --virtual-time-budget={} {} {}",
+      quoted(find_chromium().string()), quoted(profile.path().string()), o.width_px, o.height_px, o.budget_ms,
+      action, quoted(url));
 }
 
 // Runs `cmd`; its exit status, stdout in `out` (stderr to `err_file`).

@@ -15,10 +15,10 @@ std::filesystem::path find_chromium();
 
 struct BrowserOptions {
   int width_px = 1280, height_px = 800;
-  // How long the page may run before the picture or the DOM is taken: virtual time for a page
-  // that settles (--virtual-time-budget), wall time for one that streams (--timeout).
+  // How long the page may run before the picture or the DOM is taken (--virtual-time-budget:
+  // virtual time, which stands still while a request is open, so a live page must stop its
+  // event stream first: the page's ?updates=N).
   int budget_ms = 5000;
-  bool streaming = false;
 };
 
 // Writes `png` (temporary name, then rename). Error when chromium fails or writes no PNG.

@@ -9,17 +9,18 @@
 
 #include "common/timer.h"
 #include "io/state_log.h"
+#include "map/map_view.h"
+#include "view/background_thread.h"
 #include "view/state_json.h"
 
 namespace darkslam::view {
 
 struct LiveView::Snapshot {
   std::vector<FrameRecord> new_frames;  // since the last snapshot
-  map::MapView map;
-  std::vector<cv::Point2f> keypoints;
+  std::shared_ptr<const map::Map> map;
+  std::shared_ptr<const feature::FrameFeatures> features;  // immutable once extracted
   std::vector<uint32_t> inliers;
   cv::Mat raw, enhanced;
-  double copy_ms = 0;
 };
 
 namespace {
@@ -46,22 +47,6 @@ LiveView::FrameRecord record(const pipeline::PreparedFrame& f, const pipeline::F
   r.keypoints = static_cast<int>(step.result.n_keypoints);
   r.inliers = step.result.outcome.inliers;
   return r;
-}
-
-LiveView::Snapshot copy_frame(const pipeline::PreparedFrame& f, const pipeline::FrameStep& step,
-                              const slam::System& system) {
-  LiveView::Snapshot s;
-  s.map = system.current_map_view();
-  if (f.extracted.features) {
-    const auto& kps = f.extracted.features->keypoints;
-    s.keypoints.reserve(kps.size());
-    for (const auto& k : kps) s.keypoints.push_back(k.pt);
-  }
-  s.inliers = step.result.outcome.inlier_keypoints;
-  // Copies: the images may be buffers the source or the enhancer reuse for the next frame.
-  s.raw = f.raw.clone();
-  s.enhanced = f.gray.clone();
-  return s;
 }
 
 // The per-frame plots: the last kPlotFrames frames.
@@ -99,10 +84,12 @@ nlohmann::json trajectory_json(const std::vector<LiveView::FrameRecord>& history
 
 nlohmann::json frame_json(const LiveView::FrameRecord& r, const LiveView::Snapshot& s) {
   std::vector<float> kp;
-  kp.reserve(s.keypoints.size() * 2);
-  for (const auto& p : s.keypoints) {
-    kp.push_back(p.x);
-    kp.push_back(p.y);
+  if (s.features) {
+    kp.reserve(s.features->keypoints.size() * 2);
+    for (const auto& k : s.features->keypoints) {
+      kp.push_back(std::round(k.pt.x * 10) / 10);
+      kp.push_back(std::round(k.pt.y * 10) / 10);
+    }
   }
   nlohmann::json j = {{"index", r.index},
                       {"t_s", static_cast<double>(r.t_ns) * 1e-9},
@@ -141,39 +128,59 @@ LiveView::~LiveView() {
   wake_.notify_all();
   thread_.join();
   if (cost_.frames > 0) {
-    spdlog::info("viewer: {:.4f} ms per frame on the tracking thread ({} frames, {} copies of {:.3f} ms)",
+    spdlog::info("viewer: {:.4f} ms per frame on the tracking thread ({} frames; {} handed to the page, {:.3f} ms "
+                 "each; slowest {:.3f} ms)",
                  cost_.ms / static_cast<double>(cost_.frames), cost_.frames, cost_.copies,
-                 cost_.copies ? cost_.copy_ms / static_cast<double>(cost_.copies) : 0.0);
+                 cost_.copies ? cost_.copy_ms / static_cast<double>(cost_.copies) : 0.0, cost_.max_ms);
   }
+}
+
+void LiveView::on_extracted(const pipeline::PreparedFrame& f) {
+  Stopwatch clock;
+  if (state_->watched() && !busy_.load() && now_s() - last_copy_s_ >= 1.0 / kMaxRateHz) {
+    // Copies: the enhancer writes the next frame into the same buffer, the source may too. Into
+    // buffers of our own, kept (no page faults), which the encoder reads only while busy_.
+    taking_ = std::make_unique<Snapshot>();
+    f.raw.copyTo(raw_buffer_);
+    f.gray.copyTo(enhanced_buffer_);
+    taking_->raw = raw_buffer_;
+    taking_->enhanced = enhanced_buffer_;
+  }
+  frame_ms_ = clock.elapsed_ms();
 }
 
 void LiveView::on_frame(const pipeline::PreparedFrame& f, const pipeline::FrameStep& step,
                         const slam::System& system) {
   Stopwatch clock;
   pending_.push_back(record(f, step));
-  ++cost_.frames;
-  const double t = now_s();
-  if (state_->watched() && t - last_copy_s_ >= 1.0 / kMaxRateHz) {
-    std::unique_lock lock(mutex_, std::try_to_lock);
-    if (lock.owns_lock() && !busy_) {
-      lock.unlock();  // the encoder waits for busy_: copy outside the lock
-      auto s = std::make_unique<Snapshot>(copy_frame(f, step, system));
-      s->new_frames = std::move(pending_);
-      pending_.clear();
-      last_copy_s_ = t;
-      lock.lock();
-      job_ = std::move(s);
-      busy_ = true;
-      lock.unlock();
-      wake_.notify_one();
-      ++cost_.copies;
-      cost_.copy_ms += clock.elapsed_ms();
+  const bool copied = taking_ != nullptr;
+  if (copied) {
+    taking_->map = system.current_map_ptr();
+    taking_->features = f.extracted.features;
+    taking_->inliers = step.result.outcome.inlier_keypoints;
+    taking_->new_frames = std::move(pending_);
+    pending_.clear();
+    last_copy_s_ = now_s();
+    busy_ = true;
+    {
+      std::lock_guard lock(mutex_);
+      job_ = std::move(taking_);
     }
+    wake_.notify_one();
   }
-  cost_.ms += clock.elapsed_ms();
+  const double ms = frame_ms_ + clock.elapsed_ms();
+  frame_ms_ = 0;
+  ++cost_.frames;
+  cost_.ms += ms;
+  cost_.max_ms = std::max(cost_.max_ms, ms);
+  if (copied) {
+    ++cost_.copies;
+    cost_.copy_ms += ms;
+  }
 }
 
 void LiveView::encode_loop() {
+  run_in_background();
   std::vector<FrameRecord> history;  // every frame so far, this thread's
   for (;;) {
     std::unique_ptr<Snapshot> s;
@@ -184,24 +191,27 @@ void LiveView::encode_loop() {
       s = std::move(job_);
     }
     history.insert(history.end(), s->new_frames.begin(), s->new_frames.end());
+    const map::MapView m = map::view_of(*s->map);  // under the map's lock, off the tracking thread
     nlohmann::json j = {{"mode", "live"},
                         {"frames", history.size()},
-                        {"map_id", s->map.map_id},
-                        {"points", points_json(s->map)},
-                        {"keyframes", keyframes_json(s->map)},
-                        {"edges", edges_json(s->map)},
-                        {"trajectory", trajectory_json(history, s->map.map_id)},
-                        {"loops", s->map.loops.size()},
+                        {"map_id", m.map_id},
+                        {"points", points_json(m)},
+                        {"keyframes", keyframes_json(m)},
+                        {"edges", edges_json(m)},
+                        {"trajectory", trajectory_json(history, m.map_id)},
+                        {"loops", m.loops.size()},
                         {"series", series_json(history)}};
     if (!history.empty()) j["frame"] = frame_json(history.back(), *s);
+    Bytes raw, enhanced;
     try {
-      state_->publish(j.dump(), jpeg(s->raw), jpeg(s->enhanced));
+      raw = jpeg(s->raw);
+      enhanced = jpeg(s->enhanced);
     } catch (const std::exception& e) {  // an image OpenCV cannot encode: the page goes on without it
       spdlog::warn("viewer: frame {}: {}", history.empty() ? 0 : history.back().index, e.what());
-      state_->publish(j.dump());
     }
-    std::lock_guard lock(mutex_);
-    busy_ = false;
+    s.reset();     // done with the tracker's buffers ...
+    busy_ = false;  // ... which it may fill again from now on
+    state_->publish(j.dump(), std::move(raw), std::move(enhanced));
   }
 }
 

@@ -1,11 +1,13 @@
-// The live run's side of the viewer (`darkslam run --view`): a pipeline::FrameObserver whose
-// on_frame, on the tracking thread, keeps each frame's pose, state, light and stage timings
-// (a few hundred bytes) and, only while someone watches (ViewState::watched) and at most
-// kMaxRateHz, copies the current map (under its lock, map::view_of), the frame's keypoints and
-// its two images. A thread of its own turns that copy into the JSON and the JPEGs and publishes
-// them; while it is busy the tracker copies nothing more.
+// The live run's side of the viewer (`darkslam run --view`): a pipeline::FrameObserver. On the
+// tracking thread it keeps each frame's pose, state, light and stage timings (a few hundred
+// bytes) and, only while someone watches (ViewState::watched), at most kMaxRateHz and while its
+// encoder is idle, copies the frame's two images (before the look-ahead may reuse their
+// buffers) and takes shared pointers to the frame's features and to the current map. The
+// encoder, a thread of its own, copies the map under the map's lock (map::view_of), builds the
+// JSON and the JPEGs and publishes them.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -28,13 +30,15 @@ class LiveView : public pipeline::FrameObserver {
   LiveView(const LiveView&) = delete;
   LiveView& operator=(const LiveView&) = delete;
 
+  void on_extracted(const pipeline::PreparedFrame& frame) override;
   void on_frame(const pipeline::PreparedFrame& frame, const pipeline::FrameStep& step,
                 const slam::System& system) override;
 
-  // Time on_frame took on the tracking thread, summed over frames (with a copy, and without).
+  // Time the two calls took on the tracking thread, summed over frames, and over the frames
+  // that handed a copy to the encoder; the slowest frame.
   struct Cost {
     size_t frames = 0, copies = 0;
-    double ms = 0, copy_ms = 0;  // all frames; the frames that copied
+    double ms = 0, copy_ms = 0, max_ms = 0;
   };
   Cost cost() const { return cost_; }
 
@@ -54,14 +58,19 @@ class LiveView : public pipeline::FrameObserver {
  private:
   void encode_loop();
   std::shared_ptr<ViewState> state_;
-  std::vector<FrameRecord> pending_;  // tracker's, not yet handed to the encoder
+  // The tracking thread's.
+  std::vector<FrameRecord> pending_;  // not yet handed to the encoder
+  std::unique_ptr<Snapshot> taking_;  // images copied by on_extracted, completed by on_frame
+  cv::Mat raw_buffer_, enhanced_buffer_;  // written while !busy_, read by the encoder while busy_
   double last_copy_s_ = -1e9;
+  double frame_ms_ = 0;               // this frame's time so far
   Cost cost_;
 
+  std::atomic<bool> busy_{false};  // a snapshot is with the encoder
   std::mutex mutex_;
   std::condition_variable wake_;
-  std::unique_ptr<Snapshot> job_;  // the slot: at most one copy waits
-  bool busy_ = false, stop_ = false;
+  std::unique_ptr<Snapshot> job_;  // the slot
+  bool stop_ = false;
   std::thread thread_;
 };
 

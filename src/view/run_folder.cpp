@@ -104,6 +104,7 @@ void add_ground_truth(const RunFolderOptions& o, const io::Trajectory& est, nloh
   files.est = (o.dir / "trajectory.txt").string();
   files.gt = o.gt;
   files.states = (o.dir / "states.txt").string();
+  files.frames = files.states;  // ground truth outside the run's frames is not the run's (TUM's starts early)
   const eval::EvalFileResult r = eval::evaluate_files(files, eval::EvalOptions{});
   const eval::Sim3& S_gt_est = r.result.alignment;  // p_gt = s R p_est + t
   std::vector<Vec3> gt_w;

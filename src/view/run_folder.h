@@ -2,8 +2,10 @@
 // trajectory.txt, keyframes.txt, states.txt and summary.json (required), diagnostics.txt (the
 // light plot) and the map saved with --save-map (points and graph edges) when present. With
 // ground truth, the trajectory is aligned as `darkslam eval --gt GT --est DIR/trajectory.txt
-// --states DIR/states.txt` aligns it (eval::evaluate_files, Sim(3) by default) and each pose
-// carries its translation error; the ground truth is drawn in the run's world.
+// --states DIR/states.txt --frames DIR/states.txt` aligns it (eval::evaluate_files with its
+// defaults: Sim(3), nearest association; ground truth outside the run's frames left out, as
+// `darkslam bench` scores) and each pose carries its translation error; the ground truth is
+// drawn in the run's world.
 #pragma once
 
 #include <filesystem>

@@ -9,6 +9,7 @@
 
 #include "common/data_files.h"
 #include "common/error.h"
+#include "view/background_thread.h"
 
 namespace fs = std::filesystem;
 
@@ -97,7 +98,10 @@ Server::Server(const Endpoint& endpoint, std::shared_ptr<ViewState> state)
     fail("--view: cannot listen on {}:{} ({}; the host must be an address of this machine)", host_, endpoint.port,
          errno ? std::strerror(errno) : "bind failed");
   }
-  thread_ = std::thread([this] { http_->listen_after_bind(); });
+  thread_ = std::thread([this] {
+    run_in_background();
+    http_->listen_after_bind();
+  });
   if (is_loopback(host_)) {
     spdlog::info("viewer: {} (this machine only; --view HOST:PORT for others)", url());
   } else {
@@ -117,6 +121,11 @@ std::string Server::url() const {
 }
 
 void Server::add_routes() {
+  // Every request runs behind SLAM (the pool's threads are httplib's: lowered on their first).
+  http_->set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+    run_in_background();
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
   auto state = state_;
   http_->Get("/state.json", [state](const httplib::Request&, httplib::Response& res) {
     state->requested();

@@ -12,13 +12,13 @@ std::string exe() { return test::darkslam_exe().string(); }
 TEST(Cli, HelpListsEverySubcommand) {
   const auto r = test::run_command(exe() + " --help");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  for (const char* sub : {"run", "enhance", "eval", "matches", "simulate", "render", "vocab", "bench"}) {
+  for (const char* sub : {"run", "enhance", "eval", "matches", "simulate", "render", "vocab", "bench", "view"}) {
     EXPECT_NE(r.output.find(std::string("  ") + sub), std::string::npos) << sub << " missing from:\n" << r.output;
   }
 }
 
 TEST(Cli, EverySubcommandDocumentsItsOptions) {
-  for (const char* sub : {"run", "enhance", "eval", "matches", "simulate", "render", "vocab", "bench"}) {
+  for (const char* sub : {"run", "enhance", "eval", "matches", "simulate", "render", "vocab", "bench", "view"}) {
     const auto r = test::run_command(exe() + " " + sub + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub << ": " << r.output;
     EXPECT_NE(r.output.find("Options:"), std::string::npos) << sub;

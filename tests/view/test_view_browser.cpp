@@ -25,11 +25,8 @@ std::string exe() { return test::darkslam_exe().string(); }
 std::string tum() { return (test::shared_dir() / "data" / "tum_fr1_rpy").string(); }
 
 // The page's own account of what it drew (window.darkslamViewer, written into the DOM).
-nlohmann::json page_summary(const std::string& url, bool streaming = false) {
-  view::BrowserOptions b;
-  b.streaming = streaming;
-  b.budget_ms = streaming ? 4000 : 5000;
-  const std::string dom = view::dump_dom(url, b);
+nlohmann::json page_summary(const std::string& url) {
+  const std::string dom = view::dump_dom(url, view::BrowserOptions{});
   const size_t open = dom.find("<pre id=\"viewer-summary\">");
   if (open == std::string::npos) return {{"error", "no viewer-summary in the page: " + dom.substr(0, 400)}};
   const size_t from = dom.find('>', open) + 1;
@@ -125,16 +122,18 @@ TEST(ViewBrowser, LiveRunPageFollowsTheFrames) {
                        dir / "run.log");
   const auto port = run.wait_for_port(std::chrono::seconds(60));
   ASSERT_TRUE(port) << run.output();
-  const std::string url = fmt::format("http://127.0.0.1:{}/", *port);
-  const nlohmann::json first = page_summary(url, true);
+  // The page follows 5 streamed updates, then lets the browser finish (?updates=5).
+  const std::string url = fmt::format("http://127.0.0.1:{}/?updates=5", *port);
+  const nlohmann::json first = page_summary(url);
   ASSERT_TRUE(first.value("ready", false)) << first.dump() << "\n" << run.output();
   ASSERT_TRUE(run.running()) << "the run ended before the second look: " << run.output();
-  const nlohmann::json second = page_summary(url, true);
+  const nlohmann::json second = page_summary(url);
   ASSERT_TRUE(second.value("ready", false)) << second.dump();
   EXPECT_EQ(second["mode"], "live");
   ASSERT_TRUE(first["frame"].is_number() && second["frame"].is_number()) << first.dump() << "\n" << second.dump();
   EXPECT_GT(second["frame"].get<int>(), first["frame"].get<int>()) << first.dump() << "\n" << second.dump();
-  EXPECT_GT(second["updates"].get<int>(), 1) << "updates streamed while the page was open: " << second.dump();
+  EXPECT_EQ(first["streamed"], 5) << "updates streamed over /events: " << first.dump();
+  EXPECT_EQ(second["streamed"], 5) << second.dump();
   EXPECT_GE(second["poses"].get<int>(), 0);
   EXPECT_NE(second["state"], nullptr);
   const auto status = run.wait(std::chrono::seconds(120));
