@@ -21,7 +21,8 @@
   camera.up.set(0, -1, 0);  // the run's world is its first camera's frame: y points down
   const controls = new THREE.OrbitControls(camera, canvas);
   controls.addEventListener('change', render);
-  let framed = false;  // the view is fitted to the content once
+  let userMoved = false;  // the view follows the content until the user moves it
+  controls.addEventListener('start', () => { userMoved = true; });
   let last = null;     // the last state drawn
 
   const groups = {};
@@ -157,9 +158,9 @@
     g.add(segments(xyz, 0xff3030, 1));
   }
 
-  // Fits the view to what is drawn (once, so that a user's view is kept).
+  // Fits the view to what is drawn (until the user moves it: then the user's view is kept).
   function fitView(box) {
-    if (framed || box.isEmpty()) return;
+    if (userMoved || box.isEmpty()) return;
     const c = box.getCenter(new THREE.Vector3());
     const r = Math.max(box.getSize(new THREE.Vector3()).length() / 2, 0.05);
     camera.position.set(c.x, c.y - r * 0.8, c.z - r * 1.8);
@@ -168,7 +169,6 @@
     camera.updateProjectionMatrix();
     controls.target.copy(c);
     controls.update();
-    framed = true;
   }
 
   function sceneSize(s) {
@@ -195,13 +195,13 @@
     $('status').innerHTML = rows.map(([k, v]) => `<div><span>${k}</span><b>${v}</b></div>`).join('');
   }
 
-  function keypointOverlay(id, f, withInliers) {
+  function keypointOverlay(id, f) {
     const c = $(id);
     c.width = f.width;
     c.height = f.height;
     const ctx = c.getContext('2d');
     ctx.clearRect(0, 0, c.width, c.height);
-    const inlier = new Set(withInliers ? f.inliers : []);
+    const inlier = new Set(f.inliers);
     for (let i = 0; i < f.keypoints.length / 2; ++i) {
       ctx.fillStyle = inlier.has(i) ? '#4dff4d' : '#ff9f40';
       ctx.fillRect(f.keypoints[2 * i] - 1.5, f.keypoints[2 * i + 1] - 1.5, 3, 3);
@@ -216,27 +216,34 @@
     const v = summary.updates;
     $('raw').src = `/frame/raw.jpg?v=${v}`;
     $('enhanced').src = `/frame/enhanced.jpg?v=${v}`;
-    keypointOverlay('raw-kp', f, false);
-    keypointOverlay('enhanced-kp', f, true);
+    keypointOverlay('enhanced-kp', f);
   }
 
-  // Series over frames as lines in a small canvas.
-  function plot(id, series, colours, labels) {
+  // Series over frames as lines in a small canvas: on one scale (its top value at the right), or
+  // each on its own (`own`: the labels then carry each series' top value).
+  function plot(id, series, colours, labels, own) {
     const c = $(id), ctx = c.getContext('2d');
     ctx.clearRect(0, 0, c.width, c.height);
     const n = Math.max(0, ...series.map((s) => s.length));
     if (n < 2) return;
-    const hi = Math.max(1e-6, ...series.map((s) => quantile(s, 0.98))) * 1.1;
+    const top = (s) => Math.max(1e-6, quantile(s, 0.98)) * 1.1;
+    const shared = Math.max(...series.map(top));
+    let x = 4;
     series.forEach((s, k) => {
+      const hi = own ? top(s) : shared;
       ctx.strokeStyle = colours[k];
       ctx.beginPath();
       s.forEach((y, i) => { const px = (i / (n - 1)) * c.width, py = c.height - (Math.min(y, hi) / hi) * (c.height - 12); i ? ctx.lineTo(px, py) : ctx.moveTo(px, py); });
       ctx.stroke();
       ctx.fillStyle = colours[k];
-      ctx.fillText(labels[k], 4 + 70 * k, 10);
+      const label = own ? `${labels[k]} (${hi.toFixed(hi < 10 ? 2 : 1)})` : labels[k];
+      ctx.fillText(label, x, 10);
+      x += ctx.measureText(label).width + 10;
     });
-    ctx.fillStyle = '#8fa3b8';
-    ctx.fillText(hi.toFixed(1), c.width - 30, 10);
+    if (!own) {
+      ctx.fillStyle = '#8fa3b8';
+      ctx.fillText(shared.toFixed(1), c.width - 30, 10);
+    }
   }
 
   function statePlot(states) {
@@ -252,8 +259,8 @@
   function seriesPanels(s) {
     const se = s.series || {};
     const light = se.light || se;  // finished runs: diagnostics.txt; live: the last frames
-    if (light.exposure_dn) plot('light-plot', [light.exposure_dn, light.noise_dn.map((x) => x * 10), light.gain.map((x) => x * 10)],
-      ['#ffd24d', '#ff7f7f', '#7fbfff'], ['exposure DN', 'noise x10', 'gain x10']);
+    if (light.exposure_dn) plot('light-plot', [light.exposure_dn, light.noise_dn, light.gain],
+      ['#ffd24d', '#ff7f7f', '#7fbfff'], ['exposure DN', 'noise DN', 'gain'], true);
     if (se.track_ms) {
       plot('timing-plot', [se.enhance_ms, se.extract_ms, se.track_ms], ['#ffd24d', '#7fbfff', '#5fd35f'], ['enhance', 'extract', 'track']);
     } else if (s.summary && s.summary.timing_ms) {  // finished: the run's medians

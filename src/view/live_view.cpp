@@ -3,6 +3,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <time.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
@@ -27,6 +30,13 @@ namespace {
 
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// CPU time of the calling thread.
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
 float finite_or_zero(double v) { return std::isfinite(v) ? static_cast<float>(v) : 0.0f; }
@@ -128,15 +138,17 @@ LiveView::~LiveView() {
   wake_.notify_all();
   thread_.join();
   if (cost_.frames > 0) {
-    spdlog::info("viewer: {:.4f} ms per frame on the tracking thread ({} frames; {} handed to the page, {:.3f} ms "
-                 "each; slowest {:.3f} ms)",
-                 cost_.ms / static_cast<double>(cost_.frames), cost_.frames, cost_.copies,
-                 cost_.copies ? cost_.copy_ms / static_cast<double>(cost_.copies) : 0.0, cost_.max_ms);
+    const double n = static_cast<double>(cost_.frames), k = static_cast<double>(std::max<size_t>(cost_.copies, 1));
+    spdlog::info("viewer: {:.4f} ms per frame on the tracking thread (CPU {:.4f} ms; {} frames; {} handed to the page, "
+                 "{:.3f} ms each, CPU {:.3f} ms; slowest frame {:.3f} ms)",
+                 cost_.ms / n, cost_.cpu_ms / n, cost_.frames, cost_.copies, cost_.copy_ms / k, cost_.copy_cpu_ms / k,
+                 cost_.max_ms);
   }
 }
 
 void LiveView::on_extracted(const pipeline::PreparedFrame& f) {
   Stopwatch clock;
+  const double cpu0 = thread_cpu_ms();
   if (state_->watched() && !busy_.load() && now_s() - last_copy_s_ >= 1.0 / kMaxRateHz) {
     // Copies: the enhancer writes the next frame into the same buffer, the source may too. Into
     // buffers of our own, kept (no page faults), which the encoder reads only while busy_.
@@ -145,18 +157,20 @@ void LiveView::on_extracted(const pipeline::PreparedFrame& f) {
     f.gray.copyTo(enhanced_buffer_);
     taking_->raw = raw_buffer_;
     taking_->enhanced = enhanced_buffer_;
+    taking_->features = f.extracted.features;  // tracking takes them from the frame
   }
   frame_ms_ = clock.elapsed_ms();
+  frame_cpu_ms_ = thread_cpu_ms() - cpu0;
 }
 
 void LiveView::on_frame(const pipeline::PreparedFrame& f, const pipeline::FrameStep& step,
                         const slam::System& system) {
   Stopwatch clock;
+  const double cpu0 = thread_cpu_ms();
   pending_.push_back(record(f, step));
   const bool copied = taking_ != nullptr;
   if (copied) {
     taking_->map = system.current_map_ptr();
-    taking_->features = f.extracted.features;
     taking_->inliers = step.result.outcome.inlier_keypoints;
     taking_->new_frames = std::move(pending_);
     pending_.clear();
@@ -169,13 +183,16 @@ void LiveView::on_frame(const pipeline::PreparedFrame& f, const pipeline::FrameS
     wake_.notify_one();
   }
   const double ms = frame_ms_ + clock.elapsed_ms();
-  frame_ms_ = 0;
+  const double cpu_ms = frame_cpu_ms_ + thread_cpu_ms() - cpu0;
+  frame_ms_ = frame_cpu_ms_ = 0;
   ++cost_.frames;
   cost_.ms += ms;
+  cost_.cpu_ms += cpu_ms;
   cost_.max_ms = std::max(cost_.max_ms, ms);
   if (copied) {
     ++cost_.copies;
     cost_.copy_ms += ms;
+    cost_.copy_cpu_ms += cpu_ms;
   }
 }
 

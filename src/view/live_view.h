@@ -35,10 +35,12 @@ class LiveView : public pipeline::FrameObserver {
                 const slam::System& system) override;
 
   // Time the two calls took on the tracking thread, summed over frames, and over the frames
-  // that handed a copy to the encoder; the slowest frame.
+  // that handed a copy to the encoder; the slowest frame. Wall time (which includes the time
+  // the thread was preempted by other processes) and the thread's CPU time.
   struct Cost {
     size_t frames = 0, copies = 0;
     double ms = 0, copy_ms = 0, max_ms = 0;
+    double cpu_ms = 0, copy_cpu_ms = 0;
   };
   Cost cost() const { return cost_; }
 
@@ -63,7 +65,7 @@ class LiveView : public pipeline::FrameObserver {
   std::unique_ptr<Snapshot> taking_;  // images copied by on_extracted, completed by on_frame
   cv::Mat raw_buffer_, enhanced_buffer_;  // written while !busy_, read by the encoder while busy_
   double last_copy_s_ = -1e9;
-  double frame_ms_ = 0;               // this frame's time so far
+  double frame_ms_ = 0, frame_cpu_ms_ = 0;  // this frame's time so far
   Cost cost_;
 
   std::atomic<bool> busy_{false};  // a snapshot is with the encoder
