@@ -8,7 +8,8 @@
   const $ = (id) => document.getElementById(id);
 
   const summary = { ready: false, mode: null, points: 0, keyframes: 0, poses: 0, gt: 0, frame: null,
-                    frames: 0, state: null, updates: 0, edges: { covisibility: 0, spanning: 0, loop: 0 } };
+                    frames: 0, state: null, updates: 0, edges: { covisibility: 0, spanning: 0, loop: 0 },
+                    keypoints: 0, inliers: 0, images: { raw: 0, enhanced: 0 } };
   window.darkslamViewer = summary;
 
   // --- the 3-D scene --------------------------------------------------------------------
@@ -296,6 +297,8 @@
     summary.frames = s.frames || 0;
     summary.frame = s.frame ? s.frame.index : null;
     summary.state = s.frame ? s.frame.state : null;
+    summary.keypoints = s.frame && s.frame.keypoints ? s.frame.keypoints.length / 2 : 0;
+    summary.inliers = s.frame && s.frame.inliers ? s.frame.inliers.length : 0;
     statusPanel(s);
     framePanels(s);
     seriesPanels(s);
@@ -303,6 +306,14 @@
     resize();
     summary.ready = true;
     $('viewer-summary').textContent = JSON.stringify(summary);
+  }
+
+  // The frame images' widths once loaded (0: none yet), for the summary.
+  for (const id of ['raw', 'enhanced']) {
+    $(id).addEventListener('load', () => {
+      summary.images[id] = $(id).naturalWidth;
+      $('viewer-summary').textContent = JSON.stringify(summary);
+    });
   }
 
   for (const id of ['point-colour', 'show-covisibility', 'show-spanning', 'show-keyframes', 'show-gt']) {

@@ -103,7 +103,7 @@ Server::Server(const Endpoint& endpoint, std::shared_ptr<ViewState> state)
     http_->listen_after_bind();
   });
   if (is_loopback(host_)) {
-    spdlog::info("viewer: {} (this machine only; --view HOST:PORT for others)", url());
+    spdlog::info("viewer: {} (this machine only; give HOST:PORT to listen for others)", url());
   } else {
     spdlog::warn("viewer: listening on {}:{}, reachable from other machines: {}", host_, port_, url());
   }

@@ -134,8 +134,14 @@ TEST(ViewBrowser, LiveRunPageFollowsTheFrames) {
   EXPECT_GT(second["frame"].get<int>(), first["frame"].get<int>()) << first.dump() << "\n" << second.dump();
   EXPECT_EQ(first["streamed"], 5) << "updates streamed over /events: " << first.dump();
   EXPECT_EQ(second["streamed"], 5) << second.dump();
-  EXPECT_GE(second["poses"].get<int>(), 0);
   EXPECT_NE(second["state"], nullptr);
+  // The current frame: its keypoints (some tracked) over its two images, as served.
+  EXPECT_GT(second["keypoints"].get<int>(), 100) << second.dump();
+  if (second["state"] == "OK") {
+    EXPECT_GT(second["inliers"].get<int>(), 0) << second.dump();
+  }
+  EXPECT_EQ(second["images"]["raw"], 640) << second.dump();
+  EXPECT_EQ(second["images"]["enhanced"], 640) << second.dump();
   const auto status = run.wait(std::chrono::seconds(120));
   ASSERT_TRUE(status) << "the run did not end";
   EXPECT_EQ(*status, 0) << run.output();
