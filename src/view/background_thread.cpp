@@ -12,7 +12,7 @@
 
 namespace darkslam::view {
 
-void run_in_background() {
+void run_in_background(int nice) {
   thread_local bool done = false;
   if (done) return;
   done = true;
@@ -23,7 +23,7 @@ void run_in_background() {
   }
   // On Linux a thread's nice value is its own (setpriority on its thread id).
   const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
-  if (::setpriority(PRIO_PROCESS, tid, 10) != 0) {
+  if (nice != 0 && ::setpriority(PRIO_PROCESS, tid, nice) != 0) {
     spdlog::debug("viewer: cannot lower a thread's priority: {}", std::strerror(errno));
   }
 }

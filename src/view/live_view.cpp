@@ -168,7 +168,12 @@ void LiveView::on_frame(const pipeline::PreparedFrame& f, const pipeline::FrameS
   Stopwatch clock;
   const double cpu0 = thread_cpu_ms();
   pending_.push_back(record(f, step));
-  const bool copied = taking_ != nullptr;
+  // Never waits: the encoder runs at a low priority and, preempted while it holds the lock for
+  // a moment, could keep the tracker waiting for as long (priority inversion); then this frame
+  // is not shown, the next one is.
+  std::unique_lock<std::mutex> lock;
+  if (taking_) lock = std::unique_lock(mutex_, std::try_to_lock);
+  const bool copied = lock.owns_lock();
   if (copied) {
     taking_->map = system.current_map_ptr();
     taking_->inliers = step.result.outcome.inlier_keypoints;
@@ -176,12 +181,11 @@ void LiveView::on_frame(const pipeline::PreparedFrame& f, const pipeline::FrameS
     pending_.clear();
     last_copy_s_ = now_s();
     busy_ = true;
-    {
-      std::lock_guard lock(mutex_);
-      job_ = std::move(taking_);
-    }
+    job_ = std::move(taking_);
+    lock.unlock();
     wake_.notify_one();
   }
+  taking_.reset();
   const double ms = frame_ms_ + clock.elapsed_ms();
   const double cpu_ms = frame_cpu_ms_ + thread_cpu_ms() - cpu0;
   frame_ms_ = frame_cpu_ms_ = 0;
@@ -197,7 +201,9 @@ void LiveView::on_frame(const pipeline::PreparedFrame& f, const pipeline::FrameS
 }
 
 void LiveView::encode_loop() {
-  run_in_background();
+  // Not niced: it takes the map's lock (map::view_of), and preempted while it holds it, it
+  // would keep tracking and mapping waiting (priority inversion).
+  run_in_background(0);
   std::vector<FrameRecord> history;  // every frame so far, this thread's
   for (;;) {
     std::unique_ptr<Snapshot> s;
