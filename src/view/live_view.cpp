@@ -80,16 +80,23 @@ nlohmann::json series_json(const std::vector<LiveView::FrameRecord>& history) {
           {"exposure_dn", exposure}, {"noise_dn", noise}, {"gain", gain}, {"state", state}};
 }
 
-// The poses of the current map's frames, as tracked (loop closures move keyframes, not these).
+// The poses of the current map's frames, as tracked (loop closures move keyframes, not these);
+// a long run's every k-th (and the last), at most about kMaxPoses, to bound the stream.
 nlohmann::json trajectory_json(const std::vector<LiveView::FrameRecord>& history, int map_id) {
+  constexpr size_t kMaxPoses = 20000;
+  std::vector<const LiveView::FrameRecord*> poses;
+  for (const auto& r : history) {
+    if (r.T_w_c && r.map_id == map_id) poses.push_back(&r);
+  }
+  const size_t step = poses.size() / kMaxPoses + 1;
   std::vector<size_t> frame;
   std::vector<Vec3> p_w;
-  for (const auto& r : history) {
-    if (!r.T_w_c || r.map_id != map_id) continue;
-    frame.push_back(r.index);
-    p_w.push_back(r.T_w_c->translation());
+  for (size_t i = 0; i < poses.size(); ++i) {
+    if (i % step != 0 && i + 1 != poses.size()) continue;
+    frame.push_back(poses[i]->index);
+    p_w.push_back(poses[i]->T_w_c->translation());
   }
-  return {{"frame", frame}, {"xyz", xyz_json(p_w)}};
+  return {{"frame", frame}, {"xyz", xyz_json(p_w)}, {"decimated", step}};
 }
 
 nlohmann::json frame_json(const LiveView::FrameRecord& r, const LiveView::Snapshot& s) {

@@ -13,7 +13,7 @@ trap 'rm -rf "$tmp"' EXIT
 
 cmake --install "$build" --prefix "$tmp/prefix" >"$tmp/install.log"
 for f in bin/darkslam include/darkslam/darkslam.h lib/cmake/DarkSLAM/DarkSLAMConfig.cmake \
-         share/darkslam/vocab/darkslam_k10_L5.dsv; do
+         share/darkslam/vocab/darkslam_k10_L5.dsv share/darkslam/viewer/index.html share/darkslam/viewer/viewer.js; do
   [ -e "$tmp/prefix/$f" ] || { echo "the install lacks $f"; cat "$tmp/install.log"; exit 1; }
 done
 
