@@ -51,16 +51,21 @@ function(darkslam_module name)
   add_library(darkslam::${name} ALIAS ${target})
 endfunction()
 
-# darkslam_test(NAME SOURCES ... DEPS ...): one GoogleTest executable, each TEST a ctest entry.
+# darkslam_test(NAME SOURCES ... DEPS ... [TIMEOUT S] [SERIAL]): one GoogleTest executable, each
+# TEST a ctest entry; SERIAL: its tests run alone (ctest -j), for tests that load both cores.
 function(darkslam_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} darkslam_test_support GTest::gtest_main GTest::gmock)
   darkslam_target_flags(${name})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
+  set(serial FALSE)
+  if(ARG_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT ${ARG_TIMEOUT}
+                       PROPERTIES TIMEOUT ${ARG_TIMEOUT} RUN_SERIAL ${serial}
                        WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}")
 endfunction()

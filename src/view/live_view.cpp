@@ -175,9 +175,8 @@ void LiveView::on_frame(const pipeline::PreparedFrame& f, const pipeline::FrameS
   Stopwatch clock;
   const double cpu0 = thread_cpu_ms();
   pending_.push_back(record(f, step));
-  // Never waits: the encoder runs at a low priority and, preempted while it holds the lock for
-  // a moment, could keep the tracker waiting for as long (priority inversion); then this frame
-  // is not shown, the next one is.
+  // Never waits: the encoder (SCHED_BATCH), preempted while it holds the lock for a moment,
+  // could keep the tracker waiting for as long; then this frame is not shown, a later one is.
   std::unique_lock<std::mutex> lock;
   if (taking_) lock = std::unique_lock(mutex_, std::try_to_lock);
   const bool copied = lock.owns_lock();
@@ -221,28 +220,29 @@ void LiveView::encode_loop() {
       s = std::move(job_);
     }
     history.insert(history.end(), s->new_frames.begin(), s->new_frames.end());
-    const map::MapView m = map::view_of(*s->map);  // under the map's lock, off the tracking thread
-    nlohmann::json j = {{"mode", "live"},
-                        {"frames", history.size()},
-                        {"map_id", m.map_id},
-                        {"points", points_json(m)},
-                        {"keyframes", keyframes_json(m)},
-                        {"edges", edges_json(m)},
-                        {"trajectory", trajectory_json(history, m.map_id)},
-                        {"loops", m.loops.size()},
-                        {"series", series_json(history)}};
-    if (!history.empty()) j["frame"] = frame_json(history.back(), *s);
-    Bytes raw, enhanced;
     try {
-      raw = jpeg(s->raw);
-      enhanced = jpeg(s->enhanced);
-    } catch (const std::exception& e) {  // an image OpenCV cannot encode: the page goes on without it
-      spdlog::warn("viewer: frame {}: {}", history.empty() ? 0 : history.back().index, e.what());
+      publish(*s, history);
+    } catch (const std::exception& e) {  // the page misses this update; the run goes on
+      spdlog::warn("viewer: frame {} not shown: {}", history.empty() ? 0 : history.back().index, e.what());
     }
-    s.reset();     // done with the tracker's buffers ...
+    s.reset();      // done with the tracker's buffers ...
     busy_ = false;  // ... which it may fill again from now on
-    state_->publish(j.dump(), std::move(raw), std::move(enhanced));
   }
+}
+
+void LiveView::publish(const Snapshot& s, const std::vector<FrameRecord>& history) {
+  const map::MapView m = map::view_of(*s.map);  // under the map's lock, off the tracking thread
+  nlohmann::json j = {{"mode", "live"},
+                      {"frames", history.size()},
+                      {"map_id", m.map_id},
+                      {"points", points_json(m)},
+                      {"keyframes", keyframes_json(m)},
+                      {"edges", edges_json(m)},
+                      {"trajectory", trajectory_json(history, m.map_id)},
+                      {"loops", m.loops.size()},
+                      {"series", series_json(history)}};
+  if (!history.empty()) j["frame"] = frame_json(history.back(), s);
+  state_->publish(j.dump(), jpeg(s.raw), jpeg(s.enhanced));
 }
 
 }  // namespace darkslam::view

@@ -59,6 +59,8 @@ class LiveView : public pipeline::FrameObserver {
 
  private:
   void encode_loop();
+  // The encoder's: the state with the snapshot's map and frame, and its images, to the page.
+  void publish(const Snapshot& s, const std::vector<FrameRecord>& history);
   std::shared_ptr<ViewState> state_;
   // The tracking thread's.
   std::vector<FrameRecord> pending_;  // not yet handed to the encoder

@@ -33,6 +33,11 @@ std::string Background::output() const {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+std::optional<int> Background::stop(std::chrono::seconds timeout) {
+  if (!status_) ::kill(pid_, SIGTERM);
+  return wait(timeout);
+}
+
 bool Background::running() { return !wait(std::chrono::seconds(0)); }
 
 std::optional<int> Background::wait(std::chrono::seconds timeout) {

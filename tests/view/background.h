@@ -24,6 +24,9 @@ class Background {
   bool running();
   // Waits for the exit (up to `timeout`); the exit status, or nullopt when still running.
   std::optional<int> wait(std::chrono::seconds timeout);
+  // SIGTERM (a darkslam run then ends as after Ctrl-C), and the exit status (nullopt: no exit
+  // within `timeout`).
+  std::optional<int> stop(std::chrono::seconds timeout);
 
  private:
   pid_t pid_ = -1;

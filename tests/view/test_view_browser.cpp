@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "background.h"
@@ -113,11 +115,27 @@ TEST(ViewBrowser, FinishedTumRunWithMapAndGroundTruth) {
   expect_not_empty(png);
 }
 
+// A live source (GStreamer plays fr1_rpy at 10 Hz, as a camera would deliver it: the run lasts
+// as long as the test looks, 73 s at most) and `darkslam run --view`: the page follows it.
 TEST(ViewBrowser, LiveRunPageFollowsTheFrames) {
   DARKSLAM_REQUIRE_SHARED();
   test::TempDir dir;
-  // Real-time pacing: the run lasts about 20 s, long enough to look twice.
-  test::Background run(exe() + " run --dataset tum:" + tum() + " --max-frames 600 --realtime --seed 1 -q --out " +
+  fs::create_directories(dir / "frames");  // multifilesrc reads numbered names: links to the frames
+  std::ifstream list(tum() + "/rgb.txt");
+  std::string line;
+  int n = 0;
+  while (std::getline(list, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream in(line);
+    std::string t, rel;
+    in >> t >> rel;
+    fs::create_symlink(fs::path(tum()) / rel, dir / "frames" / fmt::format("{:06d}.png", n++));
+  }
+  const std::string source = fmt::format(
+      "gst:multifilesrc location={}/%06d.png index=0 stop-index={} caps=image/png,framerate=10/1 ! pngdec ! "
+      "videoconvert ! video/x-raw,format=GRAY8 ! appsink sync=true",
+      (dir / "frames").string(), n - 1);
+  test::Background run(exe() + " run --dataset '" + source + "' --config " + tum() + "/camera.yaml --seed 1 -q --out " +
                            (dir / "out").string() + " --view 127.0.0.1:0",
                        dir / "run.log");
   const auto port = run.wait_for_port(std::chrono::seconds(60));
@@ -126,9 +144,10 @@ TEST(ViewBrowser, LiveRunPageFollowsTheFrames) {
   const std::string url = fmt::format("http://127.0.0.1:{}/?updates=5", *port);
   const nlohmann::json first = page_summary(url);
   ASSERT_TRUE(first.value("ready", false)) << first.dump() << "\n" << run.output();
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   ASSERT_TRUE(run.running()) << "the run ended before the second look: " << run.output();
   const nlohmann::json second = page_summary(url);
-  ASSERT_TRUE(second.value("ready", false)) << second.dump();
+  ASSERT_TRUE(second.value("ready", false)) << second.dump() << "\n" << run.output();
   EXPECT_EQ(second["mode"], "live");
   ASSERT_TRUE(first["frame"].is_number() && second["frame"].is_number()) << first.dump() << "\n" << second.dump();
   EXPECT_GT(second["frame"].get<int>(), first["frame"].get<int>()) << first.dump() << "\n" << second.dump();
@@ -142,8 +161,9 @@ TEST(ViewBrowser, LiveRunPageFollowsTheFrames) {
   }
   EXPECT_EQ(second["images"]["raw"], 640) << second.dump();
   EXPECT_EQ(second["images"]["enhanced"], 640) << second.dump();
-  const auto status = run.wait(std::chrono::seconds(120));
+  const auto status = run.stop(std::chrono::seconds(120));  // as Ctrl-C: the outputs are written
   ASSERT_TRUE(status) << "the run did not end";
   EXPECT_EQ(*status, 0) << run.output();
+  EXPECT_TRUE(fs::exists(dir / "out" / "summary.json")) << run.output();
   EXPECT_NE(run.output().find("viewer: "), std::string::npos);
 }
