@@ -44,13 +44,13 @@ std::string parse_endpoint(const std::string& text, Endpoint* out) {
     e.host = text.substr(0, colon);
     port = text.substr(colon + 1);
     if (e.host.size() > 2 && e.host.front() == '[' && e.host.back() == ']') e.host = e.host.substr(1, e.host.size() - 2);
-    if (e.host.empty()) return fmt::format("--view expects [HOST:]PORT, got '{}' (empty host)", text);
+    if (e.host.empty()) return fmt::format("expected [HOST:]PORT, got '{}' (empty host)", text);
   }
   char* end = nullptr;
   errno = 0;
   const long p = port.empty() ? -1 : std::strtol(port.c_str(), &end, 10);
   if (port.empty() || errno != 0 || *end != '\0' || p < 0 || p > 65535) {
-    return fmt::format("--view expects [HOST:]PORT with PORT 0..65535 (0: any free port), got '{}'", text);
+    return fmt::format("expected [HOST:]PORT with PORT 0..65535 (0: any free port), got '{}'", text);
   }
   e.port = static_cast<int>(p);
   if (out) *out = e;
@@ -94,8 +94,10 @@ Server::Server(const Endpoint& endpoint, std::shared_ptr<ViewState> state)
     port_ = endpoint.port;
   }
   if (port_ == 0) {
-    if (errno == EADDRINUSE) fail("--view: port {} is in use on {} (pick another, or 0 for any free port)", endpoint.port, host_);
-    fail("--view: cannot listen on {}:{} ({}; the host must be an address of this machine)", host_, endpoint.port,
+    if (errno == EADDRINUSE) {
+      fail("viewer: port {} is in use on {} (pick another, or 0 for any free port)", endpoint.port, host_);
+    }
+    fail("viewer: cannot listen on {}:{} ({}; the host must be an address of this machine)", host_, endpoint.port,
          errno ? std::strerror(errno) : "bind failed");
   }
   thread_ = std::thread([this] {
