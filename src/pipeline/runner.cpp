@@ -89,6 +89,7 @@ nlohmann::json run(const RunOptions& o) {
     FrameStep step;
     try {
       step = stepper.track(f, clock, [&] {
+        if (o.observer) o.observer->on_extracted(f);
         if (lookahead) lookahead->start([&prepare, ahead = stepper.extract_ahead()] { return prepare(ahead); });
       });
     } catch (const slam::WorkerFailed&) {  // the thread died after the check above
@@ -96,6 +97,7 @@ nlohmann::json run(const RunOptions& o) {
       if (lookahead && lookahead->running()) lookahead->get();  // the next frame's job uses the source
       break;
     }
+    if (o.observer) o.observer->on_frame(f, step, system);
     const Recorder& recorder = stepper.recorder();
     const auto m = system.current_map();
     progress.update(recorder.frames(), fmt::format("{} | tracked {} | map {}: {} kf, {} pts",

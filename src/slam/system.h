@@ -134,6 +134,9 @@ class System {
   MapSummary current_map() const;
   // The points of map `map_id` (default: the current map) in id order, copied under its lock.
   std::vector<MapPointView> map_points(std::optional<int> map_id = std::nullopt) const;
+  // The current map itself, for readers on other threads that copy it under its own mutex
+  // (map::view_of: the live viewer). Ask from the thread that calls process().
+  std::shared_ptr<const map::Map> current_map_ptr() const { return tracking_->map(); }
   size_t n_maps() const { return tracking_->maps().size(); }
   MappingStats mapping_stats() const { return mapping_->stats(); }
   // Whether loops are closed (option on and a vocabulary loaded), and what it did.
