@@ -4,7 +4,7 @@
 #                  Fuzz.<name> replays fuzz/corpus/<name>/ (seeds and every finding, fixed)
 add_library(darkslam_fuzz_input STATIC fuzz_input.cpp)
 target_include_directories(darkslam_fuzz_input PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(darkslam_fuzz_input PUBLIC darkslam::common)
+target_link_libraries(darkslam_fuzz_input PUBLIC darkslam::common darkslam::io)
 darkslam_target_flags(darkslam_fuzz_input)
 
 # name -> the modules its reader lives in

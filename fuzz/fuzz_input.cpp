@@ -1,34 +1,23 @@
 #include "fuzz_input.h"
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <fstream>
 #include <string>
-#include <system_error>
+
+#include "common/shell.h"
+#include "io/binary.h"
 
 namespace darkslam::fuzz {
 
-namespace {
-
-struct Scratch {
-  std::filesystem::path dir;
-  Scratch() {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "darkslam-fuzz-XXXXXX").string();
-    if (!mkdtemp(tmpl.data())) std::abort();
-    dir = tmpl;
-  }
-  ~Scratch() {
-    std::error_code ec;
-    std::filesystem::remove_all(dir, ec);
-  }
-};
-
-}  // namespace
-
 const std::filesystem::path& scratch() {
-  static const Scratch s;
-  return s.dir;
+  static const ScratchDir s("darkslam-fuzz");
+  return s.path();
+}
+
+void write_trailing_crc32(std::vector<uint8_t>& bytes, size_t min_size) {
+  if (bytes.size() < min_size || bytes.size() < 12) return;
+  const uint32_t crc = io::crc32_of(bytes.data() + 8, bytes.size() - 12);
+  for (size_t k = 0; k < 4; ++k) bytes[bytes.size() - 4 + k] = static_cast<uint8_t>(crc >> (8 * k));
 }
 
 void write_file(const std::filesystem::path& file, std::span<const uint8_t> bytes) {

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "common/error.h"
 
@@ -18,6 +19,11 @@ const std::filesystem::path& scratch();
 
 // Writes the bytes to `file` (replacing it).
 void write_file(const std::filesystem::path& file, std::span<const uint8_t> bytes);
+
+// Overwrites the last four bytes with the little-endian CRC-32 of bytes [8, size - 4), the
+// trailer the map and vocabulary writers put there, so that mutated inputs get past the checksum
+// to the parser. Inputs shorter than min_size are left as they are.
+void write_trailing_crc32(std::vector<uint8_t>& bytes, size_t min_size);
 
 // The input split at its first NUL byte: the text before it, the bytes after (empty when there
 // is none). Targets that read two files (a manifest and its weights) take one from each part.

@@ -6,7 +6,6 @@
 
 #include "fuzz_input.h"
 #include "geometry/camera.h"
-#include "io/binary.h"
 #include "map/keyframe.h"
 #include "map/map.h"
 #include "map/map_io.h"
@@ -15,10 +14,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace darkslam;
   std::vector<uint8_t> bytes(data, data + size);
-  if (bytes.size() >= 24) {
-    const uint32_t crc = io::crc32_of(bytes.data() + 8, bytes.size() - 12);
-    for (int k = 0; k < 4; ++k) bytes[bytes.size() - 4 + static_cast<size_t>(k)] = static_cast<uint8_t>(crc >> (8 * k));
-  }
+  fuzz::write_trailing_crc32(bytes, 24);
   // The camera the file says it was built for (payload offset 12: nine f64, then width and
   // height as u32), so that every seed passes the camera check; the shipped vocabulary, so that
   // maps built with it pass the vocabulary check and get bags of words.

@@ -5,16 +5,12 @@
 #include <vector>
 
 #include "fuzz_input.h"
-#include "io/binary.h"
 #include "place/vocabulary.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace darkslam;
   std::vector<uint8_t> bytes(data, data + size);
-  if (bytes.size() >= 16) {
-    const uint32_t crc = io::crc32_of(bytes.data() + 8, bytes.size() - 12);
-    for (int k = 0; k < 4; ++k) bytes[bytes.size() - 4 + static_cast<size_t>(k)] = static_cast<uint8_t>(crc >> (8 * k));
-  }
+  fuzz::write_trailing_crc32(bytes, 16);
   fuzz::expect_clear_error_at_most([&] {
     const place::Vocabulary v = place::Vocabulary::deserialize(bytes, "fuzz.dsv");
     (void)v.summary();

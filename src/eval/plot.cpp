@@ -1,17 +1,15 @@
 #include "eval/plot.h"
 
 #include <fmt/format.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
-#include <atomic>
-#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 
 #include "common/error.h"
+#include "common/shell.h"
 #include "io/atomic_file.h"
 #include "io/text.h"
 
@@ -31,45 +29,8 @@ std::string gp_string(const fs::path& p) {
   return out + "'";
 }
 
-std::string shell_quoted(const fs::path& p) {
-  std::string out = "'";
-  for (char c : p.string()) {
-    if (c == '\'') out += "'\\''";
-    else out += c;
-  }
-  return out + "'";
-}
-
-// A scratch folder removed when it goes out of scope.
-class ScratchDir {
- public:
-  ScratchDir() {
-    static std::atomic<unsigned> counter{0};
-    path_ = fs::temp_directory_path() / fmt::format("darkslam-plot-{}-{}", getpid(), counter.fetch_add(1));
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-// Runs a command through the shell; its exit status, and its output in `output`.
-int run(const std::string& command, std::string& output) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return -1;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+// Runs a command through the shell; its exit status, and its output (both streams) in `output`.
+int run(const std::string& command, std::string& output) { return run_shell(command + " 2>&1", output); }
 
 bool is_png(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -114,7 +75,7 @@ void write_plot(const fs::path& png, const PlotInput& input) {
     if (a != drop) axes[static_cast<size_t>(k++)] = a;
   const char* names = "xyz";
 
-  ScratchDir scratch;
+  ScratchDir scratch("darkslam-plot");
   const int64_t t0 = input.gt.front().t_ns;
   // A blank line ends a line segment in gnuplot: tracks are broken where poses are missing.
   const int64_t gap_ns = static_cast<int64_t>(input.gap_s * 1e9);
@@ -166,7 +127,7 @@ void run_gnuplot_png(const fs::path& png, const std::string& body, int width_px,
   }
   if (png.has_parent_path()) io::ensure_directory(png.parent_path());
   const fs::path temp = io::AtomicFile::temp_path_for(png);
-  ScratchDir scratch;
+  ScratchDir scratch("darkslam-plot");
   std::string output;
   int status = -1;
   // pngcairo draws anti-aliased; the plain gd png terminal is the fallback.
@@ -179,7 +140,7 @@ void run_gnuplot_png(const fs::path& png, const std::string& body, int width_px,
       out << body << "\nset output\n";
     }
     output.clear();
-    status = run("gnuplot " + shell_quoted(script_file), output);
+    status = run("gnuplot " + shell_quoted(script_file.string()), output);
     if (status == 0 && is_png(temp)) break;
   }
   std::error_code ec;
