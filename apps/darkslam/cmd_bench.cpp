@@ -11,12 +11,17 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <random>
 
+#include "bench/cluster.h"
+#include "bench/plan.h"
 #include "bench/process_pool.h"
 #include "bench/runner.h"
 #include "bench/suite.h"
 #include "command.h"
 #include "common/error.h"
+#include "io/atomic_file.h"
+#include "io/text.h"
 
 namespace fs = std::filesystem;
 
@@ -102,16 +107,44 @@ struct BenchArgs {
   double precompute_ms = 20.0;
   bool no_plots = false;
   bool quiet = false;
+  uint64_t draw_seed = 0;
 };
 
-int run_bench_command(const BenchArgs& a, const CLI::App& sub) {
+// The general suite's draw seed: --draw-seed, else the one OUT/draw_seed.txt keeps from an
+// earlier invocation (resume), else a random one, written there.
+uint64_t draw_seed_of(const BenchArgs& a, const CLI::App& sub) {
   using namespace darkslam;
-  std::string shared = a.shared;
-  if (shared.empty()) {
-    const char* env = std::getenv("DARKSLAM_SHARED");
-    shared = env && *env ? env : "../shared";
+  const fs::path file = absolute_or_empty(a.out) / "draw_seed.txt";
+  uint64_t seed = a.draw_seed;
+  if (!sub.count("--draw-seed")) {
+    if (fs::exists(file)) {
+      const std::string text = io::read_file(file);
+      try {
+        seed = std::stoull(text);
+      } catch (const std::exception&) {
+        fail("{}: expected the draw seed (an integer), found '{}'", file.string(), text);
+      }
+    } else {
+      seed = std::random_device{}();
+    }
   }
-  bench::Suite suite = bench::load_suite(a.suite, absolute_or_empty(shared));
+  io::ensure_directory(file.parent_path());
+  io::write_text_atomic(file, fmt::format("{}\n", seed));
+  spdlog::info("bench: suite general: render seeds drawn from {}-{} with --draw-seed {} (kept in {})",
+               bench::kGeneralRenderSeeds.first, bench::kGeneralRenderSeeds.second, seed, file.string());
+  return seed;
+}
+
+std::string shared_folder(const BenchArgs& a) {
+  if (!a.shared.empty()) return a.shared;
+  const char* env = std::getenv("DARKSLAM_SHARED");
+  return env && *env ? env : "../shared";
+}
+
+darkslam::bench::Suite suite_of(const BenchArgs& a, const CLI::App& sub) {
+  using namespace darkslam;
+  const uint64_t draw_seed = a.suite == "general" && !a.out.empty() ? draw_seed_of(a, sub) : 1;
+  bench::Suite suite = bench::load_suite(a.suite, absolute_or_empty(shared_folder(a)), draw_seed);
   bench::SuiteOverrides overrides;
   overrides.datasets = a.datasets;
   overrides.enhancers = a.enhancers;
@@ -121,13 +154,21 @@ int run_bench_command(const BenchArgs& a, const CLI::App& sub) {
   if (sub.count("--max-frames")) overrides.max_frames = a.max_frames;
   overrides.no_matching = a.no_matching;
   bench::apply_overrides(suite, overrides);
+  return suite;
+}
 
-  bench::BenchOptions o;
-  o.out_dir = absolute_or_empty(a.out);
+fs::path own_executable() {
   std::error_code ec;
-  o.executable = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) fail("cannot find the darkslam executable (/proc/self/exe): {}", ec.message());
-  o.shared_dir = absolute_or_empty(shared);
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) darkslam::fail("cannot find the darkslam executable (/proc/self/exe): {}", ec.message());
+  return exe;
+}
+
+darkslam::bench::BenchOptions options_of(const BenchArgs& a) {
+  darkslam::bench::BenchOptions o;
+  o.out_dir = absolute_or_empty(a.out);
+  o.executable = own_executable();
+  o.shared_dir = absolute_or_empty(shared_folder(a));
   o.dark_benchmark_dir = absolute_or_empty(a.dark_benchmark);
   o.models_dir = absolute_or_empty(a.models);
   o.jobs = a.jobs;
@@ -137,9 +178,20 @@ int run_bench_command(const BenchArgs& a, const CLI::App& sub) {
   o.plots = !a.no_plots;
   o.progress = !a.quiet;
   o.command_line = own_command_line();
+  o.should_stop = [] { return g_stop_requests > 0; };
+  return o;
+}
+
+int run_bench_command(const BenchArgs& a, const CLI::App& sub) {
+  using namespace darkslam;
+  if (a.out.empty()) {
+    std::fprintf(stderr, "bench: --out is required (or a subcommand: plan, job, collect)\n");
+    return 2;
+  }
+  const bench::Suite suite = suite_of(a, sub);
   g_stop_requests = 0;
   StopSignals signals;
-  o.should_stop = [] { return g_stop_requests > 0; };
+  const bench::BenchOptions o = options_of(a);
 
   bench::BenchSummary s;
   try {
@@ -161,14 +213,16 @@ int run_bench_command(const BenchArgs& a, const CLI::App& sub) {
   return 0;
 }
 
-darkslam::app::RunFn setup(CLI::App& sub) {
-  auto a = std::make_shared<BenchArgs>();
+// The options that choose a suite and how its jobs run (bench and bench plan).
+void add_suite_options(CLI::App& sub, const std::shared_ptr<BenchArgs>& a) {
   sub.add_option("--suite", a->suite,
                  "paper (tum_fr1_rpy and its four dark-benchmark levels, the rendered room at three light levels, 8 "
-                 "enhancers, 5 runs), smoke (a few minutes), or a YAML/JSON suite file (README: darkslam bench)")
+                 "enhancers, 5 runs), general (the room at five light levels x three gazes, kitti_seq1 and "
+                 "slider_depth at five levels, fr1_rpy at five; 4 enhancers, 5 runs), smoke (a few minutes), or a "
+                 "YAML/JSON suite file (README: darkslam bench)")
       ->capture_default_str();
   sub.add_option("--out", a->out, "Output folder: results.json, results.csv, matching.csv, report.md, plots/, runs/")
-      ->required();
+;
   sub.add_option("--runs", a->runs, "Runs per (sequence, enhancer), overriding the suite's (seeds 1..N)")
       ->check(CLI::PositiveNumber);
   sub.add_option("-j,--jobs", a->jobs, "Child processes at once")->check(CLI::PositiveNumber)->capture_default_str();
@@ -198,8 +252,119 @@ darkslam::app::RunFn setup(CLI::App& sub) {
                  "before its runs, which then read the enhanced frames (Zero-DCE, ONNX models); negative: never")
       ->capture_default_str();
   sub.add_flag("--no-plots", a->no_plots, "No PNG plots");
+  sub.add_option("--draw-seed", a->draw_seed,
+                 "Suite general: seed of the draw of its render seeds (default: the one OUT/draw_seed.txt keeps, "
+                 "else random; printed and kept there)");
   sub.add_flag("-q,--quiet", a->quiet, "No progress line");
-  return [a, &sub] { return run_bench_command(*a, sub); };
+}
+
+int plan_command(const BenchArgs& a, const CLI::App& sub, const darkslam::bench::ClusterOptions& cluster) {
+  using namespace darkslam;
+  if (a.out.empty()) {
+    std::fprintf(stderr, "bench plan: --out is required\n");
+    return 2;
+  }
+  const bench::Suite suite = suite_of(a, sub);
+  g_stop_requests = 0;
+  StopSignals signals;
+  const bench::BenchOptions o = options_of(a);
+  bench::Plan plan;
+  try {
+    plan = bench::make_plan(suite, o);
+  } catch (const bench::Interrupted& e) {
+    std::fprintf(stderr, "bench plan: %s; no plan written\n", e.what());
+    return 130;
+  }
+  bench::write_cluster_files(plan, o.executable, cluster);
+  bench::save_plan_json(plan, o.executable);  // last: a folder with plan.json is complete
+  const size_t split = plan.first_non_enhance_job();
+  const std::string dir = o.out_dir.string();
+  fmt::print("bench plan: {} jobs in {}/plan.json: {} enhance-once (jobs 0-{}), {} SLAM runs and matching "
+             "experiments (jobs {}-{})\n",
+             plan.jobs.size(), dir, split, split ? split - 1 : 0, plan.jobs.size() - split, split, plan.jobs.size() - 1);
+  fmt::print("  GNU parallel: {}/run-parallel.sh [-j N] [--sshlogin ...]\n", dir);
+  fmt::print("  Slurm:        {}/submit-slurm.sh [SBATCH OPTIONS]\n", dir);
+  fmt::print("  one job:      darkslam bench job {} N;  results: darkslam bench collect {}\n", dir, dir);
+  return 0;
+}
+
+int job_command(const std::string& dir, size_t index, bool quiet) {
+  using namespace darkslam;
+  const bench::Plan plan = bench::load_plan(absolute_or_empty(dir));
+  g_stop_requests = 0;
+  StopSignals signals;
+  const bench::JobOutcome r =
+      bench::run_plan_job(plan, index, own_executable(), [] { return g_stop_requests > 0; });
+  if (!r.recorded) {
+    std::fprintf(stderr, "bench job: %s\n", r.note.c_str());
+    return 130;
+  }
+  if (!quiet) fmt::print("bench job {}: {}\n", index, r.note);
+  return 0;
+}
+
+int collect_command(const std::string& dir, bool no_plots) {
+  using namespace darkslam;
+  const bench::Plan plan = bench::load_plan(absolute_or_empty(dir));
+  const bench::Collected records = bench::collect_records(plan);
+  size_t not_ok = 0;
+  for (const auto& r : records.runs) not_ok += r.status != bench::RunStatus::Ok;
+  for (const auto& m : records.matches) not_ok += m.status != bench::RunStatus::Ok;
+  bench::write_results(plan, records, !records.missing.empty(), !no_plots);
+  fmt::print("bench collect: {} runs and {} matching experiments recorded ({} not ok); wrote {}/report.md, "
+             "results.json, results.csv, matching.csv\n",
+             records.runs.size(), records.matches.size(), not_ok, plan.out_dir.string());
+  if (records.missing.empty()) return 0;
+  std::string list;
+  for (size_t i = 0; i < records.missing.size(); ++i) {
+    if (i == 10) {
+      list += fmt::format(" ... ({} more)", records.missing.size() - 10);
+      break;
+    }
+    const size_t j = records.missing[i];
+    list += fmt::format("{}{} ({})", i ? ", " : "", j, plan.jobs[j].folder.string());
+  }
+  std::fprintf(stderr, "bench collect: %zu of %zu jobs have no record (not run, lost or interrupted): %s; run them with "
+               "`darkslam bench job %s N` and collect again\n",
+               records.missing.size(), plan.jobs.size(), list.c_str(), dir.c_str());
+  return 1;
+}
+
+darkslam::app::RunFn setup(CLI::App& sub) {
+  auto a = std::make_shared<BenchArgs>();
+  add_suite_options(sub, a);
+  sub.require_subcommand(0, 1);
+
+  CLI::App* plan = sub.add_subcommand(
+      "plan", "Write the suite as a list of jobs (plan.json) with a GNU parallel job file and a Slurm array script");
+  auto pa = std::make_shared<BenchArgs>();
+  add_suite_options(*plan, pa);
+  auto cluster = std::make_shared<darkslam::bench::ClusterOptions>();
+  plan->add_option("--cpus-per-task", cluster->cpus_per_task, "Slurm: CPUs per task")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  plan->add_option("--mem-per-task", cluster->mem_per_task, "Slurm: memory per task (sbatch --mem)")->capture_default_str();
+
+  CLI::App* job = sub.add_subcommand("job", "Run job N of a plan (from its job file or a Slurm array task)");
+  auto job_dir = std::make_shared<std::string>();
+  auto job_index = std::make_shared<size_t>(0);
+  auto job_quiet = std::make_shared<bool>(false);
+  job->add_option("DIR", *job_dir, "The plan's folder (bench plan --out)")->required();
+  job->add_option("N", *job_index, "The job's number (0-based, as in the job files)")->required();
+  job->add_flag("-q,--quiet", *job_quiet, "No line when it is done");
+
+  CLI::App* collect = sub.add_subcommand("collect", "Merge a plan's job records into results.json/csv and report.md");
+  auto collect_dir = std::make_shared<std::string>();
+  auto collect_no_plots = std::make_shared<bool>(false);
+  collect->add_option("DIR", *collect_dir, "The plan's folder (bench plan --out)")->required();
+  collect->add_flag("--no-plots", *collect_no_plots, "No PNG plots");
+
+  return [=, &sub] {
+    if (plan->parsed()) return plan_command(*pa, *plan, *cluster);
+    if (job->parsed()) return job_command(*job_dir, *job_index, *job_quiet);
+    if (collect->parsed()) return collect_command(*collect_dir, *collect_no_plots);
+    return run_bench_command(*a, sub);
+  };
 }
 
 darkslam::app::Registration reg{"bench",

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "bench/process_pool.h"
@@ -12,6 +13,8 @@
 #include "io/dataset.h"
 #include "io/text.h"
 #include "sim/render_dataset.h"
+#include "sim/sensor_model.h"
+#include "sim/simulator.h"
 
 namespace fs = std::filesystem;
 
@@ -24,40 +27,61 @@ double PreparedSequence::duration_s() const {
 
 namespace {
 
-nlohmann::json render_key(const RenderSpec& r) {
-  return {{"scene", "room"}, {"trajectory", "rectangle"}, {"lux", r.lux},   {"frames", r.frames},
-          {"fps", r.fps},    {"laps", r.laps},             {"seed", r.seed}};
-}
-
-// OUT/data/NAME, rendered once: into NAME.partial, renamed when complete.
-fs::path ensure_rendered(const Sequence& s, const DataOptions& o) {
+// OUT/data/NAME, made once by `make` into NAME.partial and renamed when complete; KEY_FILE
+// holds the options it was made with, and a folder made with others is an error.
+fs::path ensure_cached(const Sequence& s, const DataOptions& o, const std::string& key_file_name,
+                       const nlohmann::json& key, const std::function<void(const fs::path&)>& make) {
   const fs::path dir = o.data_dir / s.name;
-  const fs::path key_file = dir / "render.json";
-  const nlohmann::json key = render_key(*s.render);
+  const fs::path key_file = dir / key_file_name;
   if (fs::exists(dir)) {
-    if (!fs::exists(key_file)) fail("{} exists but was not rendered by darkslam bench (no render.json); remove it", dir.string());
+    if (!fs::exists(key_file)) fail("{} exists but was not made by darkslam bench (no {}); remove it", dir.string(), key_file_name);
     const nlohmann::json cached = nlohmann::json::parse(io::read_file(key_file), nullptr, false);
     if (cached != key) {
-      fail("{} was rendered with other options ({}; the suite asks for {}): remove it or use another --out", dir.string(),
+      fail("{} was made with other options ({}; the suite asks for {}): remove it or use another --out", dir.string(),
            cached.dump(), key.dump());
     }
     return dir;
   }
+  io::ensure_directory(o.data_dir);
   const fs::path partial = o.data_dir / (s.name + ".partial");
   fs::remove_all(partial);
-  sim::RenderOptions r;
-  r.lux = s.render->lux;
-  r.frames = s.render->frames;
-  r.fps = s.render->fps;
-  r.laps = s.render->laps;
-  r.seed = s.render->seed;
-  r.progress = o.progress;
-  r.validate();
-  spdlog::info("bench: rendering {} ({} frames at {} lx) into {}", s.name, r.frames, r.lux, dir.string());
-  sim::render_dataset(partial, r);
-  io::write_text_atomic(partial / "render.json", key.dump(2) + "\n");
+  make(partial);
+  io::write_text_atomic(partial / key_file_name, key.dump(2) + "\n");
   fs::rename(partial, dir);
   return dir;
+}
+
+fs::path ensure_rendered(const Sequence& s, const DataOptions& o) {
+  return ensure_cached(s, o, "render.json", render_key(*s.render), [&](const fs::path& partial) {
+    sim::RenderOptions r;
+    r.lux = s.render->lux;
+    r.frames = s.render->frames;
+    r.fps = s.render->fps;
+    r.laps = s.render->laps;
+    r.seed = s.render->seed;
+    r.gaze = s.render->gaze;
+    r.progress = o.progress;
+    r.validate();
+    spdlog::info("bench: rendering {} ({} frames at {} lx, gaze {}) into {}", s.name, r.frames, r.lux, r.gaze,
+                 (o.data_dir / s.name).string());
+    sim::render_dataset(partial, r);
+  });
+}
+
+fs::path ensure_simulated(const Sequence& s, const DataOptions& o) {
+  return ensure_cached(s, o, "simulate.json", simulate_key(*s.simulate), [&](const fs::path& partial) {
+    sim::SimulateOptions so;
+    so.exposure = sim::sensor_preset(s.simulate->preset).exposure;
+    so.seed = s.simulate->seed;
+    so.progress = o.progress;
+    so.validate();
+    io::DatasetOptions dataset_options;
+    dataset_options.color = io::ColorMode::Gray;
+    auto source = io::open_dataset(s.simulate->dataset, dataset_options);
+    spdlog::info("bench: darkening {} to {} (exposure {}) into {}", s.simulate->dataset, s.simulate->preset, so.exposure,
+                 (o.data_dir / s.name).string());
+    sim::simulate_dataset(*source, partial, so);
+  });
 }
 
 bool level_complete(const fs::path& dir, const std::string& level) {
@@ -98,10 +122,31 @@ fs::path ensure_dark_benchmark(const std::string& level, const DataOptions& o) {
 
 }  // namespace
 
+void open_prepared(PreparedSequence& p) {
+  const Sequence& s = p.sequence;
+  if (!p.config.empty() && !fs::exists(p.config)) fail("sequence {}: settings file {} not found", s.name, p.config.string());
+  auto dataset = io::open_dataset(p.dataset);
+  if (!dataset->camera() && p.config.empty()) {
+    fail("sequence {}: dataset {} carries no intrinsics; give it a config (settings file)", s.name, p.dataset);
+  }
+  // TUM ground truth is read as `darkslam eval --gt` reads it (NaN poses skipped, repeated
+  // mocap stamps allowed); other layouts give theirs converted to camera poses.
+  const fs::path tum_gt = dataset->root() / "groundtruth.txt";
+  if (dataset->kind() == io::DatasetKind::Tum && fs::exists(tum_gt)) {
+    p.ground_truth = eval::read_trajectory_for_eval(tum_gt, io::TrajectoryFormat::Tum, true);
+    p.ground_truth_file = fs::absolute(tum_gt);
+  } else {
+    p.ground_truth = dataset->ground_truth();
+  }
+  p.frame_times_ns = eval::dataset_frame_times(p.dataset);
+  if (p.max_frames && p.frame_times_ns.size() > p.max_frames) p.frame_times_ns.resize(p.max_frames);
+}
+
 std::vector<PreparedSequence> prepare_sequences(const Suite& suite, const DataOptions& o) {
   // Given datasets are checked first: a typo must not wait for minutes of rendering.
   for (const auto& s : suite.sequences) {
     if (!s.dataset.empty()) io::open_dataset(s.dataset);
+    if (s.simulate) io::open_dataset(s.simulate->dataset);
   }
   std::vector<PreparedSequence> out;
   for (const auto& s : suite.sequences) {
@@ -111,30 +156,16 @@ std::vector<PreparedSequence> prepare_sequences(const Suite& suite, const DataOp
     p.config = s.config;
     p.max_frames = s.max_frames ? s.max_frames : suite.max_frames;
     if (s.render) {
-      io::ensure_directory(o.data_dir);
       p.dataset = ensure_rendered(s, o).string();
+    } else if (s.simulate) {
+      p.dataset = ensure_simulated(s, o).string();
     } else if (!s.dark_benchmark_level.empty()) {
       p.dataset = (ensure_dark_benchmark(s.dark_benchmark_level, o) / ("fr1_rpy_" + s.dark_benchmark_level)).string();
       if (p.config.empty()) p.config = o.shared_dir / "data" / "tum_fr1_rpy" / "camera.yaml";
     } else {
       p.dataset = s.dataset;
     }
-    if (!p.config.empty() && !fs::exists(p.config)) fail("sequence {}: settings file {} not found", s.name, p.config.string());
-    auto dataset = io::open_dataset(p.dataset);
-    if (!dataset->camera() && p.config.empty()) {
-      fail("sequence {}: dataset {} carries no intrinsics; give it a config (settings file)", s.name, p.dataset);
-    }
-    // TUM ground truth is read as `darkslam eval --gt` reads it (NaN poses skipped, repeated
-    // mocap stamps allowed); other layouts give theirs converted to camera poses.
-    const fs::path tum_gt = dataset->root() / "groundtruth.txt";
-    if (dataset->kind() == io::DatasetKind::Tum && fs::exists(tum_gt)) {
-      p.ground_truth = eval::read_trajectory_for_eval(tum_gt, io::TrajectoryFormat::Tum, true);
-      p.ground_truth_file = fs::absolute(tum_gt);
-    } else {
-      p.ground_truth = dataset->ground_truth();
-    }
-    p.frame_times_ns = eval::dataset_frame_times(p.dataset);
-    if (p.max_frames && p.frame_times_ns.size() > p.max_frames) p.frame_times_ns.resize(p.max_frames);
+    open_prepared(p);
     out.push_back(std::move(p));
   }
   return out;

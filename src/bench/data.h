@@ -42,4 +42,8 @@ struct PreparedSequence {
 // with other options.
 std::vector<PreparedSequence> prepare_sequences(const Suite& suite, const DataOptions& options);
 
+// Fills ground_truth, ground_truth_file and frame_times_ns of a sequence whose dataset, config
+// and max_frames are set (its data prepared). Error for a missing settings file or dataset.
+void open_prepared(PreparedSequence& sequence);
+
 }  // namespace darkslam::bench

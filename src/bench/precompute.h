@@ -11,14 +11,12 @@
 // frames at the pace of a fast enhancer (a threaded run depends on that pace).
 //
 // Folder: OUT/enhanced/SEQ/ENH/ with frames/ (the dataset), enhance.json, enhance.log and
-// result.json (written last, for the same command: complete, skipped next time).
+// result.json (written last, for the same command: complete, skipped next time). The jobs are
+// planned in bench/plan.h.
 #pragma once
 
-#include <cstddef>
 #include <filesystem>
-#include <functional>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,16 +27,6 @@
 
 namespace darkslam::bench {
 
-struct PrecomputeOptions {
-  std::filesystem::path out_dir;      // the bench's output folder
-  std::filesystem::path executable;   // darkslam
-  std::filesystem::path models_dir;   // empty: darkslam's default
-  size_t jobs = 2;
-  double threshold_ms = 20.0;         // enhancers slower than this per frame are precomputed; < 0: none
-  bool progress = true;
-  std::function<bool()> should_stop;
-};
-
 struct Precomputed {
   std::string dataset;          // the enhanced copy (a dataset spec for darkslam run/matches)
   double enhance_ms = 0.0;      // median per frame when it was enhanced
@@ -47,13 +35,5 @@ struct Precomputed {
 // Per enhancer: its time on `frame` (the second of two calls), ms.
 std::vector<double> time_enhancers(const std::vector<std::unique_ptr<enhance::Enhancer>>& enhancers,
                                    const cv::Mat& frame);
-
-// result[s][e]: the enhanced copy of sequence s for enhancer e, where e is slow (timing_ms[e] >
-// threshold_ms) and the precomputation succeeded (now or in an earlier invocation). A failed
-// precomputation is logged and leaves its cell to enhance in every run, as without this step.
-// Throws Interrupted when stopped.
-std::vector<std::vector<std::optional<Precomputed>>> precompute_enhanced(
-    const std::vector<PreparedSequence>& sequences, const std::vector<std::string>& enhancers,
-    const std::vector<double>& timing_ms, const PrecomputeOptions& options);
 
 }  // namespace darkslam::bench

@@ -109,6 +109,9 @@ nlohmann::ordered_json to_json(const RunRecord& r) {
                        {"extract", opt(r.ms.extract)},
                        {"track", opt(r.ms.track)},
                        {"total", opt(r.ms.total)}};
+  j["duration_s"] = opt(r.duration_s);
+  j["untracked_end_s"] = opt(r.untracked_end_s);
+  j["failure"] = r.failure;
   j["note"] = r.note;
   j["command"] = r.command;
   return j;
@@ -146,6 +149,9 @@ RunRecord run_record_from_json(const nlohmann::json& j) {
   r.ms.extract = get_opt<double>(ms, "extract");
   r.ms.track = get_opt<double>(ms, "track");
   r.ms.total = get_opt<double>(ms, "total");
+  r.duration_s = get_opt<double>(j, "duration_s");
+  r.untracked_end_s = get_opt<double>(j, "untracked_end_s");
+  r.failure = get_opt<std::string>(j, "failure").value_or("");
   r.note = get<std::string>(j, "note");
   r.command = get<std::vector<std::string>>(j, "command");
   return r;
@@ -188,20 +194,41 @@ MatchRecord match_record_from_json(const nlohmann::json& j) {
   return r;
 }
 
+const std::vector<std::string>& failure_classes() {
+  static const std::vector<std::string> classes = {"run failed", "crashed", "timed out", "never initialized",
+                                                   "lost for good", "bad scale", "tracked but inaccurate"};
+  return classes;
+}
+
+std::string failure_class(const RunRecord& r) {
+  switch (r.status) {
+    case RunStatus::Failed: return "run failed";
+    case RunStatus::Crashed: return "crashed";
+    case RunStatus::Timeout: return "timed out";
+    case RunStatus::Ok: break;
+  }
+  if (!r.cr || *r.cr >= kFailureCr) return "";
+  const double duration = r.duration_s.value_or(0.0);
+  if (!r.init_time_s || *r.init_time_s > 0.5 * duration) return "never initialized";
+  if (!r.untracked_end_s || *r.untracked_end_s > 0.1 * duration) return "lost for good";
+  if (r.scale && !(*r.scale > 0.0)) return "bad scale";
+  return "tracked but inaccurate";
+}
+
 std::string runs_csv(const std::vector<RunRecord>& runs) {
   std::string out =
       "sequence,group,level,enhancer,run,seed,status,exit_code,signal,detail,wall_s,frames,frames_tracked,"
       "tracked_fraction,init_time_s,losses,maps,est_poses,cr,cr_t,ate_rmse_m,c_ate_rmse_m,scale,"
-      "ms_enhance,ms_extract,ms_track,ms_total,note,folder\n";
+      "ms_enhance,ms_extract,ms_track,ms_total,failure,note,folder\n";
   for (const auto& r : runs) {
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                        csv_field(r.sequence), csv_field(r.group), csv_field(r.level), csv_field(r.enhancer), r.run,
                        r.seed, to_string(r.status), csv_num(r.exit_code), csv_num(r.signal), csv_field(r.detail),
                        r.wall_s, csv_num(r.frames), csv_num(r.frames_tracked), csv_num(r.tracked_fraction),
                        csv_num(r.init_time_s), csv_num(r.losses), csv_num(r.maps), r.est_poses, csv_num(r.cr),
                        csv_num(r.cr_t), csv_num(r.ate_rmse_m), csv_num(r.c_ate_rmse_m), csv_num(r.scale),
                        csv_num(r.ms.enhance), csv_num(r.ms.extract), csv_num(r.ms.track), csv_num(r.ms.total),
-                       csv_field(r.note), csv_field(r.folder.string()));
+                       csv_field(r.failure), csv_field(r.note), csv_field(r.folder.string()));
   }
   return out;
 }

@@ -48,6 +48,7 @@ struct RunRecord {
   std::optional<double> tracked_fraction;
   std::optional<double> init_time_s;  // first OK frame minus the first frame
   std::optional<size_t> losses, maps;
+  std::optional<double> duration_s, untracked_end_s;  // the run's frames; after its last OK frame
   StageTimes ms;
   // Evaluation
   size_t est_poses = 0;
@@ -56,7 +57,19 @@ struct RunRecord {
   std::optional<double> c_ate_rmse_m;  // over the correct poses; none when none is correct
   std::optional<double> scale;
   std::string note;                    // why a score is missing or zero
+  std::string failure;                 // failure_class(*this); empty for a correct run
 };
+
+// A run counts as failed when its CR is below this (issue 18's floor for a single run).
+inline constexpr double kFailureCr = 0.90;
+// Why a run failed, in the first class that fits: "crashed", "timed out" or "run failed" (its
+// status), "never initialized" (no OK frame, or the first after half the run), "lost for good"
+// (no OK frame in the last 10% of the run), "bad scale" (the alignment's scale not positive),
+// "tracked but inaccurate" (the rest below kFailureCr); empty for a run with CR >= kFailureCr or
+// without ground truth.
+std::string failure_class(const RunRecord& r);
+// The classes in report order.
+const std::vector<std::string>& failure_classes();
 
 nlohmann::ordered_json to_json(const RunRecord& r);
 // Error naming the missing or malformed field.

@@ -116,6 +116,7 @@ std::vector<Cell> aggregate(const std::vector<RunRecord>& records, const std::ve
         const RunRecord& r = records[i];
         if (r.sequence != s || r.enhancer != e) continue;
         ++c.runs;
+        if (!r.failure.empty()) ++c.failures[r.failure];
         switch (r.status) {
           case RunStatus::Ok: ++c.ok; break;
           case RunStatus::Failed: ++c.failed; break;
@@ -185,7 +186,7 @@ std::string format_report(const ReportContext& ctx, const std::vector<RunRecord>
   md += fmt::format("- Machine: {}; finished {}\n", ctx.machine, ctx.date);
   md += fmt::format("- SLAM runs: {} of {} done ({} ok, {} failed, {} crashed, {} timed out){}\n", runs.size(),
                     ctx.planned_runs, ok, failed, crashed, timeout,
-                    ctx.interrupted ? "; **interrupted**: run the same command again to finish the rest" : "");
+                    ctx.interrupted ? "; **interrupted**: " + ctx.resume_hint : std::string());
   md += fmt::format("- Matching experiments: {} of {} done\n", matches.size(), ctx.planned_matches);
   if (!ctx.precomputed.empty()) {
     std::string list;
@@ -258,6 +259,19 @@ std::string format_report(const ReportContext& ctx, const std::vector<RunRecord>
                [&](const Cell& c) { return format_range(c.tracked, 2) + counted(c, c.tracked); });
   metric_table("Time to initialize (s)", "First OK frame minus the first frame; runs that never initialized are left out.",
                [&](const Cell& c) { return format_range(c.init_s, 2) + counted(c, c.init_s); });
+  metric_table("Failures by class",
+               fmt::format("Runs with CR below {:.2f}, each in the first class that fits: run failed, crashed or "
+                           "timed out; never initialized (no OK frame in the first half); lost for good (none in the "
+                           "last 10%); bad scale (alignment scale not positive); tracked but inaccurate.",
+                           kFailureCr),
+               [&](const Cell& c) {
+                 std::string text;
+                 for (const auto& name : failure_classes()) {
+                   const auto it = c.failures.find(name);
+                   if (it != c.failures.end()) text += fmt::format("{}{} {}", text.empty() ? "" : ", ", it->second, name);
+                 }
+                 return c.runs == 0 ? std::string("–") : text.empty() ? std::string("none") : text;
+               });
 
   // Time per frame, per enhancer over every sequence.
   md += "## Time per frame (ms)\n\nMedian over the runs (of every sequence) of each run's median per frame.\n\n";
@@ -368,6 +382,7 @@ nlohmann::ordered_json results_json(const ReportContext& ctx, const std::vector<
                  {"c_ate_rmse_m", range_json(x.c_ate_m)},
                  {"tracked_fraction", range_json(x.tracked)},
                  {"init_time_s", range_json(x.init_s)},
+                 {"failures", x.failures},
                  {"ms_per_frame",
                   {{"enhance", opt(x.ms_enhance)},
                    {"extract", opt(x.ms_extract)},

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +30,7 @@ struct Cell {
   std::optional<Range> cr, cr_t;  // a run that did not finish cleanly counts 0; runs without ground truth are left out
   std::optional<Range> ate_m, c_ate_m, tracked, init_s;  // over the runs that have the value
   std::optional<double> ms_enhance, ms_extract, ms_track, ms_total;  // median over the runs' medians
+  std::map<std::string, size_t> failures;  // runs per failure_class (records.h), failed runs only
   std::optional<size_t> median_run;  // index into the records of the run with the median CR
                                      // (ties: lower ATE) among those with an ATE
 };
@@ -55,6 +57,7 @@ struct ReportContext {
   size_t planned_runs = 0;
   size_t planned_matches = 0;
   bool interrupted = false;
+  std::string resume_hint = "run the same command again to finish the rest";  // after "interrupted: "
   std::string matching_setup;  // "extractor ..., step K, first N frames"
   std::vector<std::string> precomputed;  // "zerodce (205 ms per frame)": enhanced once per sequence
   std::vector<std::string> cr_plots;                               // relative paths

@@ -40,7 +40,9 @@ eval::EvalOptions eval_options(const PreparedSequence& p) {
   return o;
 }
 
-void score_run(const fs::path& run_dir, const PreparedSequence& seq, const ChildResult& child, RunRecord& r) {
+namespace {
+
+void score_outputs(const fs::path& run_dir, const PreparedSequence& seq, const ChildResult& child, RunRecord& r) {
   r.status = run_status_of(child);
   r.detail = describe(child);
   r.wall_s = child.wall_s;
@@ -76,6 +78,8 @@ void score_run(const fs::path& run_dir, const PreparedSequence& seq, const Child
       r.init_time_s = t.init_time_s;
       r.losses = t.losses;
       r.maps = t.maps;
+      r.duration_s = t.duration_s;
+      r.untracked_end_s = t.untracked_end_s;
     } catch (const Error& e) {
       add_note(r, fmt::format("states.txt unreadable: {}", e.what()));
     }
@@ -112,6 +116,13 @@ void score_run(const fs::path& run_dir, const PreparedSequence& seq, const Child
     r.cr = r.cr_t = 0.0;
     add_note(r, fmt::format("not evaluable, CR 0: {}", e.what()));
   }
+}
+
+}  // namespace
+
+void score_run(const fs::path& run_dir, const PreparedSequence& seq, const ChildResult& child, RunRecord& r) {
+  score_outputs(run_dir, seq, child, r);
+  r.failure = failure_class(r);
 }
 
 std::optional<ScoredTrajectory> evaluate_run(const fs::path& run_dir, const PreparedSequence& seq) {

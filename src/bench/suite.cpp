@@ -5,11 +5,14 @@
 
 #include <algorithm>
 #include <initializer_list>
+#include <random>
 #include <set>
 
 #include "common/error.h"
 #include "io/text.h"
+#include "sim/camera_path.h"
 #include "sim/render_dataset.h"
+#include "sim/sensor_model.h"
 
 namespace fs = std::filesystem;
 
@@ -29,9 +32,11 @@ void Suite::validate() const {
   for (const auto& s : sequences) {
     if (s.name.empty()) fail("suite {}: a sequence without a name", name);
     if (!names.insert(s.name).second) fail("suite {}: two sequences are named {}", name, s.name);
-    const int sources = !s.dataset.empty() + !s.dark_benchmark_level.empty() + s.render.has_value();
+    const int sources =
+        !s.dataset.empty() + !s.dark_benchmark_level.empty() + s.render.has_value() + s.simulate.has_value();
     if (sources != 1) {
-      fail("suite {}: sequence {} needs exactly one of dataset, dark_benchmark, render (has {})", name, s.name, sources);
+      fail("suite {}: sequence {} needs exactly one of dataset, dark_benchmark, render, simulate (has {})", name, s.name,
+           sources);
     }
   }
   std::set<std::string> specs;
@@ -99,6 +104,85 @@ Suite smoke_suite() {
   suite.runs = 2;
   suite.matching.step = 4;
   suite.matching.max_frames = 40;
+  return suite;
+}
+
+nlohmann::json render_key(const RenderSpec& r) {
+  return {{"scene", "room"}, {"trajectory", "rectangle"}, {"lux", r.lux},   {"frames", r.frames},
+          {"fps", r.fps},    {"laps", r.laps},             {"seed", r.seed}, {"gaze", r.gaze}};
+}
+
+RenderSpec render_from_key(const nlohmann::json& key) {
+  RenderSpec r;
+  r.lux = key.at("lux").get<double>();
+  r.frames = key.at("frames").get<int>();
+  r.fps = key.at("fps").get<double>();
+  r.laps = key.at("laps").get<int>();
+  r.seed = key.at("seed").get<uint64_t>();
+  r.gaze = key.at("gaze").get<std::string>();
+  return r;
+}
+
+nlohmann::json simulate_key(const SimulateSpec& s) {
+  return {{"dataset", s.dataset}, {"preset", s.preset}, {"seed", s.seed}};
+}
+
+SimulateSpec simulate_from_key(const nlohmann::json& key) {
+  SimulateSpec s;
+  s.dataset = key.at("dataset").get<std::string>();
+  s.preset = key.at("preset").get<std::string>();
+  s.seed = key.at("seed").get<uint64_t>();
+  return s;
+}
+
+Suite general_suite(const fs::path& shared_dir, uint64_t draw_seed) {
+  Suite suite;
+  suite.name = "general";
+  std::mt19937_64 rng(draw_seed);
+  std::uniform_int_distribution<uint64_t> render_seed(kGeneralRenderSeeds.first, kGeneralRenderSeeds.second);
+  std::vector<std::pair<std::string, double>> lights;
+  for (const auto& p : sim::lux_presets()) lights.emplace_back(p.name, p.lux);
+  lights.emplace_back("0.3lx", 0.3);
+  for (const char* gaze : {"centre", "forward", "outward"}) {
+    for (const auto& [level, lux] : lights) {
+      Sequence s;
+      s.name = fmt::format("room_{}_{}", gaze, level);
+      s.group = fmt::format("room_{}", gaze);
+      s.level = level;
+      s.render = RenderSpec{};
+      s.render->lux = lux;
+      s.render->frames = 800;
+      s.render->laps = 2;
+      s.render->gaze = gaze;
+      s.render->seed = render_seed(rng);
+      suite.sequences.push_back(s);
+    }
+  }
+  Scoring by_orientations;
+  by_orientations.rot_from = eval::RotationSource::Orientations;
+  for (const char* name : {"kitti_seq1", "slider_depth"}) {
+    const std::string source = (shared_dir / "data" / name).string();
+    Sequence lit;
+    lit.name = lit.group = name;
+    lit.level = "well-lit";
+    lit.dataset = source;
+    lit.scoring = by_orientations;
+    suite.sequences.push_back(lit);
+    for (const char* preset : {"shaded", "semidark", "dark", "extreme"}) {
+      Sequence s;
+      s.name = fmt::format("{}_{}", name, preset);
+      s.group = name;
+      s.level = preset;
+      s.simulate = SimulateSpec{source, preset, 1};
+      s.scoring = by_orientations;
+      suite.sequences.push_back(s);
+    }
+  }
+  for (const auto& s : paper_suite(shared_dir).sequences)
+    if (s.group == "fr1_rpy") suite.sequences.push_back(s);
+  suite.enhancers = {"auto", "none", "sci:medium", "learned:darkslam_gan"};
+  suite.runs = 5;
+  suite.matching.enabled = false;
   return suite;
 }
 
@@ -197,7 +281,7 @@ class SuiteReader {
   }
 
   RenderSpec render(const YAML::Node& n) const {
-    check_keys(n, {"preset", "lux", "frames", "fps", "laps", "seed"}, "render");
+    check_keys(n, {"preset", "lux", "frames", "fps", "laps", "seed", "gaze"}, "render");
     RenderSpec r;
     if (n["preset"] && n["lux"]) fail_at(n, "render: give preset or lux, not both");
     if (!n["preset"] && !n["lux"]) fail_at(n, "render needs preset (bright, shaded, semidark, dark) or lux");
@@ -214,11 +298,38 @@ class SuiteReader {
     if (n["fps"]) r.fps = positive(n["fps"], "render fps");
     if (n["laps"]) r.laps = static_cast<int>(integer(n["laps"], "render laps", 1));
     if (n["seed"]) r.seed = static_cast<uint64_t>(integer(n["seed"], "render seed", 0));
+    if (n["gaze"]) {
+      r.gaze = text(n["gaze"], "render gaze");
+      try {
+        sim::parse_gaze(r.gaze);
+      } catch (const Error& e) {
+        fail_at(n["gaze"], e.what());
+      }
+    }
+    return r;
+  }
+
+  SimulateSpec simulate(const YAML::Node& n) const {
+    check_keys(n, {"dataset", "preset", "seed"}, "simulate");
+    SimulateSpec r;
+    if (!n["dataset"] || !n["preset"]) fail_at(n, "simulate needs dataset (the well-lit source) and preset");
+    const auto [prefix, spec_path] = split_dataset_spec(text(n["dataset"], "simulate dataset"));
+    const fs::path p(spec_path);
+    r.dataset = prefix + (p.is_relative() ? (file_.parent_path() / p).lexically_normal() : p).string();
+    r.preset = text(n["preset"], "simulate preset");
+    try {
+      sim::sensor_preset(r.preset);
+    } catch (const Error& e) {
+      fail_at(n["preset"], e.what());
+    }
+    if (n["seed"]) r.seed = static_cast<uint64_t>(integer(n["seed"], "simulate seed", 0));
     return r;
   }
 
   Sequence sequence(const YAML::Node& n, const Scoring& defaults) const {
-    check_keys(n, {"name", "dataset", "dark_benchmark", "render", "config", "group", "level", "max_frames", "scoring"},
+    check_keys(n,
+               {"name", "dataset", "dark_benchmark", "render", "simulate", "config", "group", "level", "max_frames",
+                "scoring"},
                "sequence");
     Sequence s;
     s.scoring = defaults;
@@ -228,8 +339,10 @@ class SuiteReader {
       fail_at(n["name"], fmt::format("sequence name '{}' must be a plain folder name", s.name));
     }
     const int sources = static_cast<bool>(n["dataset"]) + static_cast<bool>(n["dark_benchmark"]) +
-                        static_cast<bool>(n["render"]);
-    if (sources != 1) fail_at(n, fmt::format("sequence {} needs exactly one of dataset, dark_benchmark, render", s.name));
+                        static_cast<bool>(n["render"]) + static_cast<bool>(n["simulate"]);
+    if (sources != 1) {
+      fail_at(n, fmt::format("sequence {} needs exactly one of dataset, dark_benchmark, render, simulate", s.name));
+    }
     if (n["dataset"]) {
       // A bare path is relative to the suite file; a prefixed spec (tum:PATH, ...) too.
       const auto [prefix, spec_path] = split_dataset_spec(text(n["dataset"], "dataset"));
@@ -244,6 +357,7 @@ class SuiteReader {
       }
     }
     if (n["render"]) s.render = render(n["render"]);
+    if (n["simulate"]) s.simulate = simulate(n["simulate"]);
     if (n["config"]) s.config = path(n["config"], "config");
     s.group = n["group"] ? text(n["group"], "group") : s.name;
     s.level = n["level"] ? text(n["level"], "level") : s.name;
@@ -315,11 +429,12 @@ Suite load_suite_file(const fs::path& file) {
   return suite;
 }
 
-Suite load_suite(const std::string& name_or_file, const fs::path& shared_dir) {
+Suite load_suite(const std::string& name_or_file, const fs::path& shared_dir, uint64_t draw_seed) {
   if (name_or_file == "paper") return paper_suite(shared_dir);
   if (name_or_file == "smoke") return smoke_suite();
+  if (name_or_file == "general") return general_suite(shared_dir, draw_seed);
   if (!fs::is_regular_file(name_or_file)) {
-    fail("--suite {}: neither a built-in suite (paper, smoke) nor a suite file", name_or_file);
+    fail("--suite {}: neither a built-in suite (paper, smoke, general) nor a suite file", name_or_file);
   }
   return load_suite_file(name_or_file);
 }

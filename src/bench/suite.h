@@ -8,7 +8,10 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "eval/alignment.h"
 
@@ -30,7 +33,23 @@ struct RenderSpec {
   double fps = 20.0;    // [Hz]
   int laps = 2;
   uint64_t seed = 1;
+  std::string gaze = "centre";  // centre, forward or outward (sim::Gaze)
 };
+
+// A dataset darkened by the simulator (sim/simulator.h, `darkslam simulate --preset`), cached
+// under OUT/data/NAME.
+struct SimulateSpec {
+  std::string dataset;  // the well-lit source (a dataset spec)
+  std::string preset;   // shaded, semidark, dark or extreme (the benchmark's exposure factors)
+  uint64_t seed = 1;
+};
+
+// The options a rendered or simulated sequence is cached with (OUT/data/NAME/render.json,
+// simulate.json), and back.
+nlohmann::json render_key(const RenderSpec& render);
+RenderSpec render_from_key(const nlohmann::json& key);
+nlohmann::json simulate_key(const SimulateSpec& simulate);
+SimulateSpec simulate_from_key(const nlohmann::json& key);
 
 struct Sequence {
   std::string name;   // unique: names its folders and its row in the tables
@@ -40,6 +59,7 @@ struct Sequence {
   std::string dataset;                        // a dataset spec (io/dataset.h)
   std::string dark_benchmark_level;           // shaded, semidark, dark or extreme of make-dark-benchmark
   std::optional<RenderSpec> render;           // rendered room
+  std::optional<SimulateSpec> simulate;       // a dataset darkened by the simulator
   std::filesystem::path config;               // settings file for `darkslam run`; empty: none
   Scoring scoring;
   size_t max_frames = 0;                      // 0: the suite's
@@ -79,12 +99,21 @@ Suite paper_suite(const std::filesystem::path& shared_dir);
 // a short matching experiment. Needs nothing outside the repository.
 Suite smoke_suite();
 
+// The generalization suite: the rendered room (800 frames, 2 laps) at the four presets and 0.3 lx
+// with each gaze (centre, forward, outward), its render seeds drawn from kGeneralRenderSeeds by a
+// generator seeded with draw_seed; kitti_seq1 and slider_depth as they are and darkened by the
+// simulator at the four benchmark levels; fr1_rpy and its four levels. Enhancers auto, none,
+// sci:medium and learned:darkslam_gan; 5 runs; no matching experiment. The real sequences are
+// scored with the rotation from orientations (t 0.10 m, o 10 deg), the room with positions.
+inline constexpr std::pair<uint64_t, uint64_t> kGeneralRenderSeeds{1000, 9999};
+Suite general_suite(const std::filesystem::path& shared_dir, uint64_t draw_seed);
+
 // Reads a suite file (YAML, or JSON, which YAML reads too). Relative paths are relative to the
 // file's folder. Throws ParseError "FILE:LINE: ..." for malformed files, unknown keys, wrong
 // types and bad values.
 Suite load_suite_file(const std::filesystem::path& file);
-// "paper", "smoke" or a suite file.
-Suite load_suite(const std::string& name_or_file, const std::filesystem::path& shared_dir);
+// "paper", "smoke", "general" (its draw seed) or a suite file.
+Suite load_suite(const std::string& name_or_file, const std::filesystem::path& shared_dir, uint64_t draw_seed = 1);
 
 // Command-line additions (README: "--dataset and --enhancer"): a value naming one of the
 // suite's sequences (enhancers) selects it, and once any is selected the unselected ones are

@@ -18,6 +18,7 @@ TrackingSummary summarize_states(const std::vector<io::FrameStateRecord>& record
       case io::TrackingState::Ok:
         ++s.ok;
         if (!s.init_time_s) s.init_time_s = io::ns_to_s(r.t_ns - records.front().t_ns);
+        s.untracked_end_s = io::ns_to_s(records.back().t_ns - r.t_ns);
         break;
       case io::TrackingState::Lost:
         ++s.lost;
@@ -29,6 +30,7 @@ TrackingSummary summarize_states(const std::vector<io::FrameStateRecord>& record
     if (r.map_id >= 0) maps.insert(r.map_id);
   }
   s.maps = maps.size();
+  if (!records.empty()) s.duration_s = io::ns_to_s(records.back().t_ns - records.front().t_ns);
   return s;
 }
 

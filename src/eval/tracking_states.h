@@ -22,6 +22,8 @@ struct TrackingSummary {
   size_t losses = 0;                  // OK -> LOST transitions
   size_t maps = 0;                    // distinct map ids
   std::optional<double> init_time_s;  // first OK frame minus first frame; none if never OK
+  double duration_s = 0.0;            // last frame minus first frame
+  std::optional<double> untracked_end_s;  // last frame minus the last OK frame; none if never OK
 };
 
 TrackingSummary summarize_states(const std::vector<io::FrameStateRecord>& records);

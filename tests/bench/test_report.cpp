@@ -191,3 +191,46 @@ TEST(BenchReport, ResultsJsonHoldsRunsMatchesAndCells) {
   EXPECT_EQ(j.at("cells")[0].at("median_run").get<int>(), 3);
   EXPECT_EQ(j.at("runs")[3].at("status").get<std::string>(), "crashed");
 }
+
+TEST(BenchReport, FailuresAreClassifiedInOrder) {
+  RunRecord r = ok_run("s", "none", 1, 0.95, 0.01);
+  r.duration_s = 20.0;
+  r.init_time_s = 1.0;
+  r.untracked_end_s = 0.0;
+  r.scale = 1.2;
+  EXPECT_EQ(failure_class(r), "");  // CR at or above kFailureCr
+  r.cr = 0.5;
+  EXPECT_EQ(failure_class(r), "tracked but inaccurate");
+  r.scale = -0.8;
+  EXPECT_EQ(failure_class(r), "bad scale");
+  r.untracked_end_s = 2.5;  // more than 10% of 20 s without an OK frame at the end
+  EXPECT_EQ(failure_class(r), "lost for good");
+  r.init_time_s = 10.5;  // the first OK frame after half the run
+  EXPECT_EQ(failure_class(r), "never initialized");
+  r.init_time_s.reset();
+  EXPECT_EQ(failure_class(r), "never initialized");
+  EXPECT_EQ(failure_class(bad_run("s", "none", 2, RunStatus::Crashed)), "crashed");
+  EXPECT_EQ(failure_class(bad_run("s", "none", 2, RunStatus::Timeout)), "timed out");
+  EXPECT_EQ(failure_class(bad_run("s", "none", 2, RunStatus::Failed)), "run failed");
+  RunRecord no_gt = ok_run("s", "none", 3, 0.0, std::nullopt);
+  no_gt.cr.reset();
+  EXPECT_EQ(failure_class(no_gt), "");  // not scored: not a failure
+
+  // Counted per cell and listed in the report in class order.
+  std::vector<RunRecord> runs = hand_made();
+  runs[0].failure = "lost for good";
+  runs[2].failure = "never initialized";
+  runs[3].failure = "crashed";
+  const auto cells = aggregate(runs, {"s_dark"}, {"none", "sci:medium"});
+  EXPECT_EQ(cells[0].failures.at("lost for good"), 1u);
+  EXPECT_EQ(cells[0].failures.size(), 3u);
+  ReportContext ctx;
+  ctx.suite = "t";
+  ctx.enhancers = {"none", "sci:medium"};
+  ctx.sequences = {{"s_dark", "g", "dark", "d", "scoring", 10, ""}};
+  const std::string md = format_report(ctx, runs, {}, cells);
+  EXPECT_NE(md.find("## Failures by class"), std::string::npos) << md;
+  EXPECT_NE(md.find("1 crashed, 1 never initialized, 1 lost for good"), std::string::npos) << md;
+  const auto j = results_json(ctx, runs, {}, cells);
+  EXPECT_EQ(j["cells"][0]["failures"]["never initialized"], 1);
+}

@@ -215,7 +215,7 @@ TEST(BenchSuite, LoadSuiteKnowsTheBuiltInNamesAndFiles) {
     load_suite("no-such-suite", "/s");
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("neither a built-in suite (paper, smoke) nor a suite file"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("neither a built-in suite (paper, smoke, general) nor a suite file"), std::string::npos)
         << e.what();
   }
 }
@@ -298,4 +298,69 @@ TEST(BenchSuite, ValidateRejectsBrokenSuites) {
   Suite v = smoke_suite();
   v.enhancers.clear();
   EXPECT_THROW(v.validate(), Error);
+}
+
+TEST(BenchSuite, GeneralSuiteDrawsItsRenderSeedsFromTheStatedRange) {
+  const Suite a = general_suite("/shared", 7), b = general_suite("/shared", 7), c = general_suite("/shared", 8);
+  EXPECT_EQ(a.enhancers, (std::vector<std::string>{"auto", "none", "sci:medium", "learned:darkslam_gan"}));
+  EXPECT_EQ(a.runs, 5u);
+  EXPECT_FALSE(a.matching.enabled);
+  ASSERT_EQ(a.sequences.size(), 15u + 10u + 5u);
+  size_t rooms = 0, simulated = 0, differing = 0;
+  for (size_t i = 0; i < a.sequences.size(); ++i) {
+    const Sequence& s = a.sequences[i];
+    if (s.render) {
+      ++rooms;
+      EXPECT_GE(s.render->seed, kGeneralRenderSeeds.first);
+      EXPECT_LE(s.render->seed, kGeneralRenderSeeds.second);
+      EXPECT_EQ(s.render->frames, 800);
+      EXPECT_EQ(s.render->laps, 2);
+      EXPECT_EQ(s.render->seed, b.sequences[i].render->seed);  // the same draw seed, the same renders
+      differing += s.render->seed != c.sequences[i].render->seed;
+    }
+    if (s.simulate) {
+      ++simulated;
+      EXPECT_EQ(s.scoring.rot_from, eval::RotationSource::Orientations) << s.name;
+      EXPECT_NE(s.simulate->dataset.find("/shared/data/"), std::string::npos);
+    }
+  }
+  EXPECT_EQ(rooms, 15u);
+  EXPECT_EQ(simulated, 8u);
+  EXPECT_GT(differing, 10u);
+  const Sequence* outward = a.find("room_outward_0.3lx");
+  ASSERT_NE(outward, nullptr);
+  EXPECT_EQ(outward->render->gaze, "outward");
+  EXPECT_DOUBLE_EQ(outward->render->lux, 0.3);
+  EXPECT_EQ(outward->group, "room_outward");
+  ASSERT_NE(a.find("kitti_seq1_extreme"), nullptr);
+  EXPECT_EQ(a.find("kitti_seq1_extreme")->simulate->preset, "extreme");
+  ASSERT_NE(a.find("fr1_rpy_dark"), nullptr);
+  EXPECT_NO_THROW(a.validate());
+  EXPECT_EQ(load_suite("general", "/shared", 7).sequences.size(), a.sequences.size());
+}
+
+TEST(BenchSuite, ReadsGazeAndSimulatedSources) {
+  test::TempDir dir;
+  test::write_file(dir / "s.yaml", "enhancers: [none]\nsequences:\n"
+                                   "  - {name: r, render: {preset: dark, gaze: forward}}\n"
+                                   "  - {name: k, simulate: {dataset: data/kitti, preset: semidark, seed: 3}}\n");
+  const Suite s = load_suite_file(dir / "s.yaml");
+  ASSERT_EQ(s.sequences.size(), 2u);
+  EXPECT_EQ(s.sequences[0].render->gaze, "forward");
+  ASSERT_TRUE(s.sequences[1].simulate);
+  EXPECT_EQ(s.sequences[1].simulate->dataset, (dir.path() / "data/kitti").string());
+  EXPECT_EQ(s.sequences[1].simulate->preset, "semidark");
+  EXPECT_EQ(s.sequences[1].simulate->seed, 3u);
+  EXPECT_EQ(render_from_key(render_key(*s.sequences[0].render)).gaze, "forward");
+  EXPECT_EQ(simulate_from_key(simulate_key(*s.sequences[1].simulate)).seed, 3u);
+
+  EXPECT_NE(load_error(dir, "enhancers: [none]\nsequences:\n  - {name: r, render: {preset: dark, gaze: up}}\n")
+                .find("suite.yaml:3"), std::string::npos);
+  const std::string bad_preset =
+      load_error(dir, "enhancers: [none]\nsequences:\n  - name: k\n    simulate: {dataset: d, preset: dim}\n");
+  EXPECT_NE(bad_preset.find("suite.yaml:4"), std::string::npos) << bad_preset;
+  EXPECT_NE(load_error(dir, "enhancers: [none]\nsequences:\n  - name: k\n    simulate: {preset: dark}\n")
+                .find("simulate needs dataset"), std::string::npos);
+  EXPECT_NE(load_error(dir, "enhancers: [none]\nsequences:\n  - name: k\n    dataset: d\n    simulate: {dataset: d, preset: dark}\n")
+                .find("exactly one of dataset, dark_benchmark, render, simulate"), std::string::npos);
 }
