@@ -103,6 +103,7 @@ struct BenchArgs {
   std::string models;
   double timeout = 0.0;
   bool no_matching = false;
+  std::vector<std::string> run_args;
   bool retry_failed = false;
   double precompute_ms = 20.0;
   bool no_plots = false;
@@ -153,6 +154,7 @@ darkslam::bench::Suite suite_of(const BenchArgs& a, const CLI::App& sub) {
   if (sub.count("--runs")) overrides.runs = a.runs;
   if (sub.count("--max-frames")) overrides.max_frames = a.max_frames;
   overrides.no_matching = a.no_matching;
+  overrides.run_args = a.run_args;
   bench::apply_overrides(suite, overrides);
   return suite;
 }
@@ -246,6 +248,9 @@ void add_suite_options(CLI::App& sub, const std::shared_ptr<BenchArgs>& a) {
                  "Time limit of one run in seconds (default: the suite's, else 300 + 30 x the sequence's duration)")
       ->check(CLI::PositiveNumber);
   sub.add_flag("--no-matching", a->no_matching, "Skip the feature-matching experiment (Table I)");
+  sub.add_option("--run-arg", a->run_args,
+                 "An argument added to every darkslam run, repeatable, after the suite's run_args (e.g. "
+                 "--run-arg=--no-mapping-thread)");
   sub.add_flag("--retry-failed", a->retry_failed, "Run again the runs recorded as failed, crashed or timed out");
   sub.add_option("--precompute-ms", a->precompute_ms,
                  "Enhancers slower than this per frame (ms, timed on the first frame) enhance each sequence once, "

@@ -481,6 +481,7 @@ void apply_overrides(Suite& suite, const SuiteOverrides& o) {
     for (auto& s : suite.sequences) s.max_frames = 0;
   }
   if (o.no_matching) suite.matching.enabled = false;
+  suite.run_args.insert(suite.run_args.end(), o.run_args.begin(), o.run_args.end());
   suite.validate();
 }
 

@@ -126,6 +126,7 @@ struct SuiteOverrides {
   std::optional<size_t> runs;
   std::optional<size_t> max_frames;
   bool no_matching = false;
+  std::vector<std::string> run_args;  // appended to the suite's run_args
 };
 void apply_overrides(Suite& suite, const SuiteOverrides& overrides);
 

@@ -74,36 +74,42 @@ class BenchCluster : public ::testing::Test {
 };
 test::TempDir* BenchCluster::dir_ = nullptr;
 
+// The check: the smoke suite with inline mapping and seeds gives the same records, and
+// the same report tables, through the local pool and through GNU parallel.
 TEST_F(BenchCluster, GnuParallelGivesTheLocalPoolsRecordsAndReport) {
   if (test::run_command("command -v parallel").exit_code != 0) GTEST_SKIP() << "GNU parallel is not installed (scripts/install-deps)";
-  const fs::path local = dir() / "local";
-  auto r = test::run_command(bench_cmd("--suite " + q(dir() / "suite.yaml") + " --out " + q(local) +
-                                       " --precompute-ms 0 -q --no-plots"));
+  const std::string suite = "--suite smoke --run-arg=--no-mapping-thread --precompute-ms 0";
+  const fs::path local = dir() / "local", smoke = dir() / "smoke";
+  auto r = test::run_command(bench_cmd(suite + " --out " + q(local) + " -q --no-plots"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_command(bench_cmd("plan " + suite + " --out " + q(smoke)));
   ASSERT_EQ(r.exit_code, 0) << r.output;
 
-  const auto plan = nlohmann::json::parse(io::read_file(planned() / "plan.json"));
+  const auto plan = nlohmann::json::parse(io::read_file(smoke / "plan.json"));
   ASSERT_EQ(plan.at("jobs").size(), 7u);  // 1 enhance-once (gamma:2), 4 runs, 2 matching experiments
   EXPECT_EQ(plan["jobs"][0].at("kind"), "enhance");
-  r = test::run_command(q(planned() / "run-parallel.sh") + " -j 2");
+  EXPECT_FALSE(plan["jobs"][1].contains("enhance_job"));  // none reads the frames as they are
+  EXPECT_EQ(plan["jobs"][2].at("enhance_job"), 0);
+  r = test::run_command(q(smoke / "run-parallel.sh") + " -j 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("bench collect: 4 runs and 2 matching experiments recorded (0 not ok)"), std::string::npos) << r.output;
-  EXPECT_TRUE(fs::exists(planned() / "parallel-jobs.joblog"));
+  EXPECT_TRUE(fs::exists(smoke / "parallel-jobs.joblog"));
 
-  const auto a = records(local), b = records(planned());
+  const auto a = records(local), b = records(smoke);
   ASSERT_EQ(a.size(), 6u);
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i], b[i]) << "record " << i;
     if (i < 4) EXPECT_GT(b[i].at("frames_tracked").get<int>(), 30) << b[i].dump();
   }
-  const std::string table = cr_table(planned());
+  const std::string table = cr_table(smoke);
   EXPECT_FALSE(table.empty());
   EXPECT_EQ(table, cr_table(local));
 
   // A second pass finds everything recorded: the joblog skips the jobs, collect agrees.
-  r = test::run_command(q(planned() / "run-parallel.sh") + " -j 2");
+  r = test::run_command(q(smoke / "run-parallel.sh") + " -j 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(records(planned()), b);
+  EXPECT_EQ(records(smoke), b);
 }
 
 TEST_F(BenchCluster, ALostJobIsNamedByCollectAndRunsAgain) {
