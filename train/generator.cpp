@@ -6,6 +6,8 @@
 
 #include "common/error.h"
 #include "enhance/weights.h"
+#include "io/atomic_file.h"
+#include "io/binary.h"
 
 namespace darkslam::train {
 
@@ -58,21 +60,6 @@ GeneratorOutput CurveGeneratorImpl::forward(const torch::Tensor& x, int scale) {
   return {y, r};
 }
 
-namespace {
-
-void write_file(const std::filesystem::path& path, const std::string& bytes) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail("cannot write {}", tmp.string());
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out) fail("cannot write {}", tmp.string());
-  }
-  std::filesystem::rename(tmp, path);
-}
-
-}  // namespace
-
 void export_weights(CurveGenerator& g, const std::filesystem::path& manifest, const std::string& provenance_json) {
   if (manifest.extension() != ".json") fail("--out {}: expected a file name ending in .json", manifest.string());
   std::filesystem::path bin = manifest;
@@ -97,9 +84,13 @@ void export_weights(CurveGenerator& g, const std::filesystem::path& manifest, co
   j["layout"] = "C-order (row-major); Conv2d weight = [out_ch, in_ch/groups, kh, kw]";
   j["total_floats"] = offset;
   j["total_bytes"] = offset * sizeof(float);
+  j["bin_crc32"] = io::crc32_of(reinterpret_cast<const uint8_t*>(data.data()), data.size());
   j["tensors"] = tensors;
-  write_file(bin, data);
-  write_file(manifest, j.dump(1) + "\n");
+  // Each file is written under a temporary name and renamed; the manifest last, and it names
+  // the data's CRC-32, so that a stop between the two renames leaves a pair the loader refuses
+  // rather than new weights under an old manifest.
+  io::write_text_atomic(bin, data);
+  io::write_text_atomic(manifest, j.dump(1) + "\n");
 }
 
 void import_weights(CurveGenerator& g, const std::filesystem::path& manifest) {

@@ -17,7 +17,7 @@ set_property(SOURCE ${DARKSLAM_ENHANCE_KERNELS} learned.cpp zerodce.cpp zerodcep
 darkslam_module(enhance
   SOURCES enhancer.cpp spec.cpp light.cpp auto_enhance.cpp weights.cpp classical.cpp denoise.cpp onnx.cpp learned.cpp
           zerodce.cpp zerodcepp.cpp sci.cpp nn.cpp ${DARKSLAM_ENHANCE_KERNELS}
-  DEPS darkslam::common opencv_core opencv_imgproc opencv_dnn opencv_ximgproc opencv_photo
+  DEPS darkslam::common darkslam::io opencv_core opencv_imgproc opencv_dnn opencv_ximgproc opencv_photo
        nlohmann_json::nlohmann_json fmt::fmt)
 if(DARKSLAM_ENHANCE_X86)
   target_compile_definitions(darkslam_enhance PRIVATE DARKSLAM_NN_X86=1)

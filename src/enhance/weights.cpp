@@ -12,6 +12,7 @@
 
 #include "common/data_files.h"
 #include "common/error.h"
+#include "io/binary.h"
 
 namespace fs = std::filesystem;
 
@@ -89,6 +90,8 @@ WeightFile WeightFile::load(const fs::path& manifest) {
       }
     }
     if (bin_bytes % sizeof(float) != 0) fail("weight file {}: {} bytes is not a whole number of float32", w.bin_.string(), bin_bytes);
+    const bool has_crc = j.contains("bin_crc32");
+    const uint32_t expected_crc = has_crc ? j.at("bin_crc32").get<uint32_t>() : 0;
     for (const Entry& e : w.entries_) {
       if ((e.offset_floats + e.numel) * sizeof(float) > bin_bytes) {
         fail("weight file {} is truncated: tensor {} {} needs bytes {}..{}, the file has {}", w.bin_.string(), e.name,
@@ -99,6 +102,16 @@ WeightFile WeightFile::load(const fs::path& manifest) {
     std::ifstream bin(w.bin_, std::ios::binary);
     if (!bin.read(reinterpret_cast<char*>(w.data_.data()), static_cast<std::streamsize>(bin_bytes))) {
       fail("weight file {}: read error", w.bin_.string());
+    }
+    // The manifest names the data it was written with: a .f32.bin of another export (an
+    // interrupted one, or files mixed by hand) of the same size is not loaded as if it matched.
+    if (has_crc) {
+      const uint32_t crc = io::crc32_of(reinterpret_cast<const uint8_t*>(w.data_.data()), bin_bytes);
+      if (crc != expected_crc) {
+        fail("weight file {} does not belong to {}: its CRC-32 is {:08x}, the manifest says {:08x} (an interrupted "
+             "export, or files of two models mixed)",
+             w.bin_.string(), manifest.string(), crc, expected_crc);
+      }
     }
   } catch (const nlohmann::json::exception& e) {
     fail("weight manifest {}: unexpected content ({})", manifest.string(), e.what());

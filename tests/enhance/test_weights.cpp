@@ -10,6 +10,8 @@
 #include "common/error.h"
 #include "enhance/enhancer.h"
 #include "enhance/weights.h"
+#include "io/binary.h"
+#include "io/text.h"
 #include "support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -205,4 +207,22 @@ TEST(WeightFile, ShippedModelLoadsByNameAndBrightens) {
   const double mean = cv::mean(out.gray)[0];
   EXPECT_GT(mean, 3.0 * cv::mean(dark)[0]);
   EXPECT_LT(mean, 200.0);
+}
+
+// The manifest's bin_crc32 (written by darkslam train-enhancer) ties it to its data: a .bin of
+// another export of the same size is refused, the matching one loads.
+TEST(WeightFile, ABinOfAnotherExportIsRefusedByItsCrc) {
+  test::TempDir dir;
+  const fs::path manifest = write_weights(dir.path(), "m", {{"a", {2, 3}}});
+  std::vector<float> data(6);
+  for (int k = 0; k < 6; ++k) data[static_cast<size_t>(k)] = static_cast<float>(k);  // what write_weights wrote
+  auto j = nlohmann::json::parse(io::read_file(manifest));
+  j["bin_crc32"] = io::crc32_of(reinterpret_cast<const uint8_t*>(data.data()), data.size() * 4);
+  test::write_file(manifest, j.dump(1));
+  EXPECT_NO_THROW(WeightFile::load(manifest));
+  data[5] = 42.0f;  // the same size, other weights
+  std::ofstream(dir / "m.f32.bin", std::ios::binary)
+      .write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size() * 4));
+  EXPECT_THAT(load_error(manifest), HasSubstr("does not belong to"));
+  EXPECT_THAT(load_error(manifest), HasSubstr("an interrupted export"));
 }
