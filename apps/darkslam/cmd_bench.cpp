@@ -284,9 +284,10 @@ int plan_command(const BenchArgs& a, const CLI::App& sub, const darkslam::bench:
   bench::save_plan_json(plan, o.executable);  // last: a folder with plan.json is complete
   const size_t split = plan.first_non_enhance_job();
   const std::string dir = o.out_dir.string();
-  fmt::print("bench plan: {} jobs in {}/plan.json: {} enhance-once (jobs 0-{}), {} SLAM runs and matching "
-             "experiments (jobs {}-{})\n",
-             plan.jobs.size(), dir, split, split ? split - 1 : 0, plan.jobs.size() - split, split, plan.jobs.size() - 1);
+  const std::string enhance_part =
+      split ? fmt::format("{} enhance-once (jobs 0-{}), then ", split, split - 1) : std::string("no enhance-once job; ");
+  fmt::print("bench plan: {} jobs in {}/plan.json: {}{} SLAM runs and matching experiments (jobs {}-{})\n",
+             plan.jobs.size(), dir, enhance_part, plan.jobs.size() - split, split, plan.jobs.size() - 1);
   fmt::print("  GNU parallel: {}/run-parallel.sh [-j N] [--sshlogin ...]\n", dir);
   fmt::print("  Slurm:        {}/submit-slurm.sh [SBATCH OPTIONS]\n", dir);
   fmt::print("  one job:      darkslam bench job {} N;  results: darkslam bench collect {}\n", dir, dir);
