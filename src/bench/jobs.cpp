@@ -247,8 +247,12 @@ Collected collect_records(const Plan& plan) {
     }
     const JobCommand command = resolve_command(plan, i);
     if (job.kind == JobKind::Run) {
-      if (auto r = load_run(file, command.command)) c.runs.push_back(std::move(*r));
-      else c.missing.push_back(i);
+      if (auto r = load_run(file, command.command)) {
+        r->failure = failure_class(*r);  // records of an older version are classified as now
+        c.runs.push_back(std::move(*r));
+      } else {
+        c.missing.push_back(i);
+      }
     } else {
       if (auto m = load_match(file, command.command)) c.matches.push_back(std::move(*m));
       else c.missing.push_back(i);

@@ -196,7 +196,8 @@ MatchRecord match_record_from_json(const nlohmann::json& j) {
 
 const std::vector<std::string>& failure_classes() {
   static const std::vector<std::string> classes = {"run failed", "crashed", "timed out", "never initialized",
-                                                   "lost for good", "bad scale", "tracked but inaccurate"};
+                                                   "lost for good", "lost, new map", "bad scale",
+                                                   "tracked but inaccurate"};
   return classes;
 }
 
@@ -211,6 +212,7 @@ std::string failure_class(const RunRecord& r) {
   const double duration = r.duration_s.value_or(0.0);
   if (!r.init_time_s || *r.init_time_s > 0.5 * duration) return "never initialized";
   if (!r.untracked_end_s || *r.untracked_end_s > 0.1 * duration) return "lost for good";
+  if (r.maps && *r.maps > 1) return "lost, new map";
   if (r.scale && !(*r.scale > 0.0)) return "bad scale";
   return "tracked but inaccurate";
 }

@@ -64,7 +64,8 @@ struct RunRecord {
 inline constexpr double kFailureCr = 0.90;
 // Why a run failed, in the first class that fits: "crashed", "timed out" or "run failed" (its
 // status), "never initialized" (no OK frame, or the first after half the run), "lost for good"
-// (no OK frame in the last 10% of the run), "bad scale" (the alignment's scale not positive),
+// (no OK frame in the last 10% of the run), "lost, new map" (tracking went on in a second map,
+// which one alignment of the whole run cannot fit), "bad scale" (the alignment's scale not positive),
 // "tracked but inaccurate" (the rest below kFailureCr); empty for a run with CR >= kFailureCr or
 // without ground truth.
 std::string failure_class(const RunRecord& r);

@@ -262,7 +262,8 @@ std::string format_report(const ReportContext& ctx, const std::vector<RunRecord>
   metric_table("Failures by class",
                fmt::format("Runs with CR below {:.2f}, each in the first class that fits: run failed, crashed or "
                            "timed out; never initialized (no OK frame in the first half); lost for good (none in the "
-                           "last 10%); bad scale (alignment scale not positive); tracked but inaccurate.",
+                           "last 10%); lost, new map (tracking went on in a second map); bad scale (alignment scale "
+                           "not positive); tracked but inaccurate.",
                            kFailureCr),
                [&](const Cell& c) {
                  std::string text;

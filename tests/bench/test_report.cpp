@@ -203,6 +203,8 @@ TEST(BenchReport, FailuresAreClassifiedInOrder) {
   EXPECT_EQ(failure_class(r), "tracked but inaccurate");
   r.scale = -0.8;
   EXPECT_EQ(failure_class(r), "bad scale");
+  r.maps = 3;
+  EXPECT_EQ(failure_class(r), "lost, new map");
   r.untracked_end_s = 2.5;  // more than 10% of 20 s without an OK frame at the end
   EXPECT_EQ(failure_class(r), "lost for good");
   r.init_time_s = 10.5;  // the first OK frame after half the run
