@@ -17,6 +17,7 @@ option(DARKSLAM_WERROR "Treat warnings as errors" OFF)
 option(DARKSLAM_BUILD_PYTHON "Build the Python module darkslam (needs pybind11-dev and python3-dev)" ON)
 option(DARKSLAM_FUZZ "Build the libFuzzer targets in fuzz/ (clang-14 with -fsanitize=fuzzer; scripts/fuzz)" OFF)
 option(DARKSLAM_BUILD_TRAINING "Build darkslam-train-enhancer when libtorch is found (scripts/install-deps --train)" ON)
+option(DARKSLAM_WITH_BAG "Read and write ROS 1 bags when rosbag_storage is found (librosbag-storage-dev)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -28,6 +29,7 @@ include(GNUInstallDirs)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 include(cmake/darkslam.cmake)
+include(cmake/ros1.cmake)
 darkslam_find_dependencies()
 
 # Modules, bottom-up (arrows point down only; see ../shared/DESIGN.md).

@@ -1,6 +1,9 @@
 # The darkslam executable. Each subcommand lives in its own cmd_*.cpp and registers itself
 # (see command.h), so adding a subcommand is adding a file.
 file(GLOB DARKSLAM_COMMAND_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp")
+if(NOT TARGET darkslam_ros1_bag)  # bag-gt and make-bag need rosbag_storage (src/io/bag.h)
+  list(REMOVE_ITEM DARKSLAM_COMMAND_SOURCES "${CMAKE_CURRENT_SOURCE_DIR}/cmd_bag.cpp")
+endif()
 add_executable(darkslam main.cpp command.cpp ${DARKSLAM_COMMAND_SOURCES})
 target_include_directories(darkslam PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 set(DARKSLAM_APP_LIBS darkslam::common darkslam::io darkslam::geometry CLI11::CLI11 spdlog::spdlog opencv_core)

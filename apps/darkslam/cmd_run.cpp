@@ -137,7 +137,8 @@ int run(const RunArgs& a) {
 RunFn setup(CLI::App& sub) {
   auto a = std::make_shared<RunArgs>();
   sub.add_option("--dataset", a->dataset,
-                 "Input sequence: tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE or PATH; or a live "
+                 "Input sequence: tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE, bag:FILE[:TOPIC] (ROS 1; "
+                 "the only image topic when none is named) or PATH; or a live "
                  "source: camera:N (V4L2 device N or a /dev/video path) or gst:PIPELINE (GStreamer, ending in "
                  "appsink). Live frames are stamped at arrival, the newest is always taken (the others count as "
                  "dropped), and Ctrl-C ends the run with every output written")

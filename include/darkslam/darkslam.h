@@ -127,7 +127,7 @@ DARKSLAM_API std::string evaluate(const std::string& ground_truth, const std::st
                      const std::string& states = "");
 
 // A recorded sequence or live source read as darkslam run reads it (tum:PATH, euroc:PATH,
-// kitti:PATH, folder:PATH, video:FILE, camera:N, gst:PIPELINE or PATH).
+// kitti:PATH, folder:PATH, video:FILE, bag:FILE[:TOPIC] (ROS 1), camera:N, gst:PIPELINE or PATH).
 class DARKSLAM_API Dataset {
  public:
   explicit Dataset(const std::string& spec, double fps = 0);

@@ -9,6 +9,9 @@
 
 #include "common/error.h"
 #include "io/text.h"
+#ifdef DARKSLAM_HAVE_BAG
+#include "io/bag.h"
+#endif
 
 namespace fs = std::filesystem;
 
@@ -22,6 +25,7 @@ std::string to_string(DatasetKind kind) {
     case DatasetKind::Folder: return "folder";
     case DatasetKind::Video: return "video";
     case DatasetKind::Live: return "live";
+    case DatasetKind::Bag: return "bag";
   }
   return "?";
 }
@@ -119,10 +123,50 @@ bool is_video_file(const fs::path& path) {
   return false;
 }
 
+bool bag_support() {
+#ifdef DARKSLAM_HAVE_BAG
+  return true;
+#else
+  return false;
+#endif
+}
+
+namespace {
+
+bool is_bag_file(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".bag";
+}
+
+// "bag:FILE[:TOPIC]" (the text after "bag:"): FILE when it exists as given, else split at the
+// last ':' into FILE and TOPIC.
+std::unique_ptr<Dataset> open_bag_spec(const std::string& text, const DatasetOptions& options) {
+  std::string file = text, topic;
+  std::error_code ec;
+  const size_t colon = text.rfind(':');
+  if (!fs::exists(text, ec) && colon != std::string::npos) {
+    file = text.substr(0, colon);
+    topic = text.substr(colon + 1);
+  }
+  if (file.empty()) fail("empty bag file in 'bag:{}' (expected bag:FILE or bag:FILE:TOPIC)", text);
+#ifdef DARKSLAM_HAVE_BAG
+  return open_bag(file, topic, options);
+#else
+  (void)options;
+  fail("cannot read bag {}: this darkslam was built without ROS bag support (scripts/install-deps installs "
+       "librosbag-storage-dev; then rebuild)",
+       file);
+#endif
+}
+
+}  // namespace
+
 std::optional<DatasetKind> detect_dataset_kind(const fs::path& path) {
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) {
     if (is_video_file(path)) return DatasetKind::Video;
+    if (is_bag_file(path)) return DatasetKind::Bag;
     return std::nullopt;
   }
   if (!fs::is_directory(path, ec)) return std::nullopt;
@@ -139,12 +183,13 @@ std::optional<DatasetKind> detect_dataset_kind(const fs::path& path) {
 
 std::unique_ptr<Dataset> open_dataset(const std::string& spec, const DatasetOptions& options) {
   if (spec.empty()) {
-    fail("empty dataset spec (expected tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE, camera:N, "
-         "gst:PIPELINE or PATH)");
+    fail("empty dataset spec (expected tum:PATH, euroc:PATH, kitti:PATH, folder:PATH, video:FILE, bag:FILE[:TOPIC], "
+         "camera:N, gst:PIPELINE or PATH)");
   }
   // Live sources name a device or a pipeline, not a path.
   if (spec.rfind("camera:", 0) == 0) return open_camera(spec.substr(7), options);
   if (spec.rfind("gst:", 0) == 0) return open_gstreamer(spec.substr(4), options);
+  if (spec.rfind("bag:", 0) == 0) return open_bag_spec(spec.substr(4), options);
   std::string prefix, path_text = spec;
   const size_t colon = spec.find(':');
   std::error_code ec;
@@ -153,7 +198,7 @@ std::unique_ptr<Dataset> open_dataset(const std::string& spec, const DatasetOpti
     path_text = spec.substr(colon + 1);
     const bool known = prefix == "tum" || prefix == "euroc" || prefix == "kitti" || prefix == "folder" || prefix == "video";
     if (!known) {
-      fail("unknown dataset type '{}' in '{}' (expected tum, euroc, kitti, folder, video, camera or gst)", prefix,
+      fail("unknown dataset type '{}' in '{}' (expected tum, euroc, kitti, folder, video, bag, camera or gst)", prefix,
            spec);
     }
   }
@@ -163,12 +208,13 @@ std::unique_ptr<Dataset> open_dataset(const std::string& spec, const DatasetOpti
     const auto kind = detect_dataset_kind(path);
     if (!kind) {
       fail("cannot tell the layout of {}: expected rgb.txt (TUM), mav0/cam0/data.csv (EuRoC), image_0/ and "
-           "times.txt (KITTI), image files (folder) or a video file; or name it, e.g. tum:{}",
+           "times.txt (KITTI), image files (folder), a video file or a .bag file; or name it, e.g. tum:{}",
            path.string(), path.string());
     }
     prefix = to_string(*kind);
   }
   if (prefix == "video") return open_video(path, options);
+  if (prefix == "bag") return open_bag_spec(path.string(), options);
   if (!fs::is_directory(path)) fail("{} dataset must be a directory: {}", prefix, path.string());
   if (prefix == "tum") return open_tum(path, options);
   if (prefix == "euroc") return open_euroc(path, options);

@@ -2,9 +2,9 @@
 //
 // Readers: TUM RGB-D (rgb.txt, groundtruth.txt), EuRoC ASL (mav0/cam0), KITTI odometry
 // (image_0/, times.txt, poses), a plain folder of images (--fps), video files, and live sources:
-// a V4L2 camera or a GStreamer pipeline.
+// a V4L2 camera or a GStreamer pipeline; ROS 1 bags (io/bag.h) when built with rosbag_storage.
 // A spec is "tum:PATH", "euroc:PATH", "kitti:PATH", "folder:PATH", "video:FILE", "camera:N",
-// "gst:PIPELINE", or a bare PATH whose layout is detected.
+// "gst:PIPELINE", "bag:FILE[:TOPIC]", or a bare PATH whose layout is detected (FILE.bag: a bag).
 #pragma once
 
 #include <cstdint>
@@ -21,7 +21,7 @@
 
 namespace darkslam::io {
 
-enum class DatasetKind { Tum, Euroc, Kitti, Folder, Video, Live };
+enum class DatasetKind { Tum, Euroc, Kitti, Folder, Video, Live, Bag };
 std::string to_string(DatasetKind kind);
 
 enum class ColorMode {
@@ -65,8 +65,10 @@ class Dataset {
   // Number of frames; for video the container's count, which may be 0 when unknown; 0 for live
   // sources.
   virtual size_t size() const = 0;
-  // A stream (video file or live source): frames have no files of their own.
-  bool is_stream() const { return kind_ == DatasetKind::Video || kind_ == DatasetKind::Live; }
+  // A stream (video file, bag or live source): frames have no files of their own.
+  bool is_stream() const {
+    return kind_ == DatasetKind::Video || kind_ == DatasetKind::Live || kind_ == DatasetKind::Bag;
+  }
   // Frames a live source delivered that next() skipped because the caller was busy (it always
   // returns the newest); 0 for recorded datasets.
   virtual size_t frames_dropped() const { return 0; }
@@ -146,5 +148,7 @@ std::unique_ptr<Dataset> open_gstreamer(const std::string& pipeline, const Datas
 // pgm, ppm, pnm, webp), case-insensitive.
 bool is_image_file(const std::filesystem::path& path);
 bool is_video_file(const std::filesystem::path& path);
+// True when this build reads ROS 1 bags (rosbag_storage was found).
+bool bag_support();
 
 }  // namespace darkslam::io
