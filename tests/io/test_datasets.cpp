@@ -141,7 +141,10 @@ TEST(TumDataset, BadInput) {
 
 TEST(DatasetSpec, UnknownPrefixMissingPathAndUnknownLayout) {
   test::TempDir dir;
-  expect_error([&] { open_dataset("bag:" + dir.path().string()); }, "unknown dataset type 'bag'");
+  expect_error([&] { open_dataset("rosbag2:" + dir.path().string()); }, "unknown dataset type 'rosbag2'");
+  // bag: is known (a ROS 1 bag, io/bag.h; or a message that this build cannot read bags).
+  expect_error([&] { open_dataset("bag:" + dir.path().string()); },
+               bag_support() ? "is not a file" : "built without ROS bag support");
   expect_error([&] { open_dataset("/no/such/dataset"); }, "dataset not found: /no/such/dataset");
   expect_error([&] { open_dataset("tum:/no/such/dataset"); }, "dataset not found: /no/such/dataset");
   fs::create_directories(dir / "empty");
