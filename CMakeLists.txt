@@ -17,6 +17,7 @@ option(DARKSLAM_WERROR "Treat warnings as errors" OFF)
 option(DARKSLAM_BUILD_PYTHON "Build the Python module darkslam (needs pybind11-dev and python3-dev)" ON)
 option(DARKSLAM_FUZZ "Build the libFuzzer targets in fuzz/ (clang-14 with -fsanitize=fuzzer; scripts/fuzz)" OFF)
 option(DARKSLAM_BUILD_TRAINING "Build darkslam-train-enhancer when libtorch is found (scripts/install-deps --train)" ON)
+set(DARKSLAM_SANITIZE "" CACHE STRING "Build with a sanitizer: thread, or address (with undefined); scripts/check-sanitizers")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -29,6 +30,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 include(cmake/darkslam.cmake)
 darkslam_find_dependencies()
+darkslam_sanitizer_flags()
 
 # Modules, bottom-up (arrows point down only; see ../shared/DESIGN.md).
 # A folder that does not exist yet is simply skipped, so later work only adds folders.

@@ -69,3 +69,25 @@ function(darkslam_test name)
                        PROPERTIES TIMEOUT ${ARG_TIMEOUT} RUN_SERIAL ${serial}
                        WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}")
 endfunction()
+
+# DARKSLAM_SANITIZE=thread|address (address also turns on UndefinedBehaviorSanitizer): every
+# target of the project is compiled and linked with the sanitizer (scripts/check-sanitizers).
+# UBSan does not recover, so a finding ends the program with a non-zero status.
+function(darkslam_sanitizer_flags)
+  if(DARKSLAM_SANITIZE STREQUAL "thread")
+    set(flags -fsanitize=thread)
+  elseif(DARKSLAM_SANITIZE STREQUAL "address")
+    set(flags -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  elseif(DARKSLAM_SANITIZE)
+    message(FATAL_ERROR "DARKSLAM_SANITIZE='${DARKSLAM_SANITIZE}': expected thread or address")
+  else()
+    return()
+  endif()
+  message(STATUS "DARKSLAM_SANITIZE=${DARKSLAM_SANITIZE}: ${flags}")
+  add_compile_options(${flags} -fno-omit-frame-pointer -g1)
+  add_link_options(${flags})
+  # DARKSLAM_SANITIZE_THREAD / _ADDRESS for code that must know (GCC and clang also define
+  # __SANITIZE_THREAD__ / __SANITIZE_ADDRESS__ or __has_feature).
+  string(TOUPPER "${DARKSLAM_SANITIZE}" kind)
+  add_compile_definitions(DARKSLAM_SANITIZE_${kind})
+endfunction()

@@ -18,7 +18,10 @@ void check_descriptors(const cv::Mat& d, const char* what) {
 
 }  // namespace
 
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+// Not under GCC's sanitizers: they instrument the clones' ifunc resolver, which the dynamic
+// loader runs before the sanitizer's runtime is up (a segmentation fault at start-up).
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__) && !defined(__SANITIZE_THREAD__) && \
+    !defined(__SANITIZE_ADDRESS__)
 #define DARKSLAM_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
 #else
 #define DARKSLAM_POPCNT_CLONES
