@@ -8,6 +8,9 @@
 #include <map>
 
 #include <opencv2/core.hpp>
+#ifdef DARKSLAM_SANITIZE_THREAD
+#include <tbb/global_control.h>
+#endif
 
 
 #include "command.h"
@@ -58,6 +61,15 @@ int main(int argc, char** argv) {
 
   spdlog::set_pattern("[%H:%M:%S.%e] %^%l%$ %v");
   spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+#ifdef DARKSLAM_SANITIZE_THREAD
+  // The ThreadSanitizer build only (scripts/check-sanitizers): TBB (our parallel_for and
+  // parallel_invoke, and OpenCV's parallel_for_) hands tasks to its workers through atomics in
+  // the uninstrumented libtbb that TSan cannot see, so every task would be reported as racing
+  // with the thread that made it. One thread: tasks run on the caller. Our own threads (local
+  // mapping, loop closing, global BA, the look-ahead) still run concurrently.
+  tbb::global_control one_tbb_thread(tbb::global_control::max_allowed_parallelism, 1);
+  cv::setNumThreads(0);
+#endif
   try {
     for (auto& [sub, run] : runners) {
       if (sub->parsed()) return run();
