@@ -19,6 +19,7 @@ option(DARKSLAM_FUZZ "Build the libFuzzer targets in fuzz/ (clang-14 with -fsani
 option(DARKSLAM_BUILD_TRAINING "Build darkslam-train-enhancer when libtorch is found (scripts/install-deps --train)" ON)
 option(DARKSLAM_WITH_BAG "Read and write ROS 1 bags when rosbag_storage is found (librosbag-storage-dev)" ON)
 option(DARKSLAM_BUILD_ROS "Build the ROS 1 node darkslam_ros when roscpp is found (scripts/install-deps --ros)" ON)
+set(DARKSLAM_SANITIZE "" CACHE STRING "Build with a sanitizer: thread, or address (with undefined); scripts/check-sanitizers")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -32,6 +33,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 include(cmake/darkslam.cmake)
 include(cmake/ros1.cmake)
 darkslam_find_dependencies()
+darkslam_sanitizer_flags()
 
 # Modules, bottom-up (arrows point down only; see ../shared/DESIGN.md).
 # A folder that does not exist yet is simply skipped, so later work only adds folders.
