@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <ctime>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -23,15 +22,6 @@ namespace fs = std::filesystem;
 namespace darkslam::bench {
 
 namespace {
-
-std::string now_text() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  localtime_r(&t, &tm);
-  char buf[64];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M %Z", &tm);
-  return buf;
-}
 
 std::string machine_text() {
   char host[256] = {};
@@ -315,7 +305,7 @@ void write_results(const Plan& plan, const Collected& records, bool incomplete, 
   ctx.command_line = plan.command_line;
   ctx.machine = machine_text();
   ctx.precomputed = plan.precomputed;
-  ctx.date = now_text();
+  ctx.date = local_time_text();
   ctx.enhancers = suite.enhancers;
   ctx.runs_per_cell = suite.runs;
   for (const auto& job : plan.jobs) {

@@ -21,15 +21,6 @@ namespace {
 
 constexpr int kPlanFormat = 1;
 
-std::string now_text() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  localtime_r(&t, &tm);
-  char buf[64];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M %Z", &tm);
-  return buf;
-}
-
 double job_timeout_s(const Suite& suite, const BenchOptions& o, const PreparedSequence& p) {
   if (o.timeout_s > 0) return o.timeout_s;
   if (suite.timeout_s > 0) return suite.timeout_s;
@@ -63,6 +54,19 @@ std::vector<std::vector<std::optional<size_t>>> plan_enhance_jobs(const Suite& s
   return job_of;
 }
 
+// A run's or matching experiment's commands: on the sequence with the enhancer (direct), or, for
+// a slow enhancer, on its enhance-once job's frames with none; and its time limit.
+template <typename Command>
+void set_commands(const Plan& plan, const BenchOptions& o, size_t e, std::optional<size_t> enhance_job,
+                  const Command& command, Job& j) {
+  const PreparedSequence& p = plan.sequences[j.sequence];
+  j.direct_command = command(p.dataset, plan.suite.enhancers[e]);
+  j.enhance_job = enhance_job;
+  j.command = enhance_job ? command((o.out_dir / plan.jobs[*enhance_job].folder / "frames").string(), "none")
+                          : j.direct_command;
+  j.timeout_s = job_timeout_s(plan.suite, o, p);
+}
+
 Job run_job(const Plan& plan, const BenchOptions& o, size_t s, size_t e, size_t k, std::optional<size_t> enhance_job) {
   const Suite& suite = plan.suite;
   const PreparedSequence& p = plan.sequences[s];
@@ -82,11 +86,7 @@ Job run_job(const Plan& plan, const BenchOptions& o, size_t s, size_t e, size_t 
   j.enhancer = e;
   j.run = k;
   j.folder = fs::path("runs") / p.sequence.name / enhancer_slug(suite.enhancers[e]) / fmt::format("run_{}", k);
-  j.direct_command = command(p.dataset, suite.enhancers[e]);
-  j.enhance_job = enhance_job;
-  j.command = enhance_job ? command((o.out_dir / plan.jobs[*enhance_job].folder / "frames").string(), "none")
-                          : j.direct_command;
-  j.timeout_s = job_timeout_s(suite, o, p);
+  set_commands(plan, o, e, enhance_job, command, j);
   return j;
 }
 
@@ -106,17 +106,22 @@ Job match_job(const Plan& plan, const BenchOptions& o, size_t s, size_t e, std::
   j.sequence = s;
   j.enhancer = e;
   j.folder = fs::path("matching") / p.sequence.name / enhancer_slug(suite.enhancers[e]);
-  j.direct_command = command(p.dataset, suite.enhancers[e]);
-  j.enhance_job = enhance_job;
-  j.command = enhance_job ? command((o.out_dir / plan.jobs[*enhance_job].folder / "frames").string(), "none")
-                          : j.direct_command;
-  j.timeout_s = job_timeout_s(suite, o, p);
+  set_commands(plan, o, e, enhance_job, command, j);
   return j;
 }
 
 }  // namespace
 
 const char* darkslam_version() { return "0.1.0"; }
+
+std::string local_time_text() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M %Z", &tm);
+  return buf;
+}
 
 std::string to_string(JobKind kind) {
   switch (kind) {
@@ -148,7 +153,7 @@ Plan make_plan(const Suite& suite, const BenchOptions& o) {
   plan.out_dir = o.out_dir;
   plan.models_dir = o.models_dir;
   plan.command_line = o.command_line;
-  plan.created = now_text();
+  plan.created = local_time_text();
   io::ensure_directory(o.out_dir);
   DataOptions data_options;
   data_options.data_dir = o.out_dir / "data";

@@ -105,6 +105,9 @@ void write_results(const Plan& plan, const Collected& records, bool incomplete, 
 void save_plan_json(const Plan& plan, const std::filesystem::path& executable);
 Plan load_plan(const std::filesystem::path& dir);
 
+// "2026-12-18 05:15 UTC": local time, for plan.json and the report.
+std::string local_time_text();
+
 // The version written into plans (and `darkslam --version`).
 const char* darkslam_version();
 
