@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
+#include <regex>
 
 #include "io/text.h"
 #include "support/test_support.h"
@@ -35,6 +36,10 @@ std::vector<nlohmann::json> records(const fs::path& out) {
     for (auto r : j.at(kind)) {
       r.erase("wall_s");
       r.erase("ms_per_frame");
+      // A run of a slow enhancer notes the enhance-once pass's time per frame: a time too.
+      if (r.contains("note")) {
+        r["note"] = std::regex_replace(r["note"].get<std::string>(), std::regex(R"(\([0-9.]+ ms per frame\))"), "(T)");
+      }
       for (auto& arg : r.at("command")) {
         std::string a = arg.get<std::string>();
         const auto at = a.find(out.string());
