@@ -190,12 +190,29 @@ int match_for_initialization(const FrameFeatures& f1, const FrameFeatures& f2, s
 
 namespace {
 
+// The smallest distance among candidates away from the best one's place (distances[k] is
+// candidates[k]'s; -1: taken).
+int distinct_second(const FrameFeatures& frame, const std::vector<int>& candidates, const std::vector<int>& distances,
+                    int best_i, double sigmas) {
+  const Vec2& at = frame.undistorted_px[static_cast<size_t>(best_i)];
+  int second = std::numeric_limits<int>::max();
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    const int i = candidates[k];
+    if (i == best_i || distances[k] < 0 || distances[k] >= second) continue;
+    const int level = std::max(frame.level(i), frame.level(best_i));
+    const double r2 = sigmas * sigmas * frame.levels.sigma2[static_cast<size_t>(level)];
+    if ((frame.undistorted_px[static_cast<size_t>(i)] - at).squaredNorm() <= r2) continue;
+    second = distances[k];
+  }
+  return second;
+}
+
 std::vector<int> projection_search(const std::vector<ProjectionQuery>& queries, const FrameFeatures& frame,
                                    const ProjectionSearchOptions& options, const std::vector<uint8_t>* taken) {
   std::vector<int> result(queries.size(), -1);
   std::vector<int> distance(queries.size(), std::numeric_limits<int>::max());
   if (frame.empty() || frame.levels.n_levels == 0) return result;
-  std::vector<int> candidates;
+  std::vector<int> candidates, distances;
   for (size_t q = 0; q < queries.size(); ++q) {
     const ProjectionQuery& query = queries[q];
     if (query.descriptor == nullptr || !std::isfinite(query.px.x()) || !std::isfinite(query.px.y())) continue;
@@ -205,9 +222,12 @@ std::vector<int> projection_search(const std::vector<ProjectionQuery>& queries, 
     const int max_level = level + options.levels_above;
     frame.features_in_area(query.px.x(), query.px.y(), r, min_level, max_level, candidates);
     int best = std::numeric_limits<int>::max(), second = best, best_level = -1, second_level = -1, best_i = -1;
-    for (int i : candidates) {
+    distances.assign(candidates.size(), -1);
+    for (size_t k = 0; k < candidates.size(); ++k) {
+      const int i = candidates[k];
       if (taken != nullptr && (*taken)[static_cast<size_t>(i)]) continue;
       const int d = hamming256(query.descriptor, frame.descriptor(i));
+      distances[k] = d;
       if (d < best) {
         second = best, second_level = best_level;
         best = d, best_level = frame.level(i), best_i = i;
@@ -216,7 +236,10 @@ std::vector<int> projection_search(const std::vector<ProjectionQuery>& queries, 
       }
     }
     if (best_i < 0 || best > options.max_distance) continue;
-    if (best_level == second_level && static_cast<double>(best) > options.nn_ratio * static_cast<double>(second)) {
+    if (options.distinct_sigmas > 0) {
+      second = distinct_second(frame, candidates, distances, best_i, options.distinct_sigmas);
+      if (static_cast<double>(best) > options.nn_ratio * static_cast<double>(second)) continue;
+    } else if (best_level == second_level && static_cast<double>(best) > options.nn_ratio * static_cast<double>(second)) {
       continue;
     }
     result[q] = best_i;

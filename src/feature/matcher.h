@@ -93,6 +93,10 @@ struct ProjectionSearchOptions {
   // Ratio test as ORB-SLAM2: rejected when best and second best lie at the same level and
   // best > nn_ratio * second (1 disables it).
   double nn_ratio = 0.8;
+  // > 0: the ratio test compares the best with the best candidate of any level lying more than
+  // distinct_sigmas sigmas (of the coarser level) away from it: a look-alike elsewhere in the
+  // window (repeated texture) rejects the match, the same corner at another level does not.
+  double distinct_sigmas = 0.0;
   // A keypoint answers at most one query (the one with the smaller distance).
   bool unique = true;
   // Rotation-consistency histogram over queries that carry angle_deg.
@@ -125,6 +129,14 @@ struct EpipolarSearchOptions {
   // (their depth is ill-conditioned; ORB-SLAM2's 100 * scale squared-pixel test).
   double epipole_radius = 10.0;
   bool check_orientation = true;
+  // Repeated texture (checkerboards, shelves, tiles) puts look-alike keypoints on the same
+  // epipolar line, and the wrong one triangulates a point at a wrong depth that passes every
+  // reprojection test. A match is kept only when its distance is below nn_ratio times that of
+  // the best other candidate on the line at a different place (more than distinct_sigmas
+  // sigmas of its level away: the same corner found at the next pyramid level is no rival).
+  // 1 (or more): no test, as ORB-SLAM2.
+  double nn_ratio = 1.0;
+  double distinct_sigmas = 3.0;
 };
 
 // Pairs (i1, i2) for triangulation (ORB-SLAM2 SearchForTriangulation without its BoW

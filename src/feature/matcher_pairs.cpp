@@ -113,7 +113,9 @@ std::vector<Match> search_epipolar(const FrameFeatures& f1, const FrameFeatures&
   check_flags(usable2, f2.size(), "second set");
   std::vector<Match> proposals;
   const Mat33& F = geometry.F12;
-  std::vector<int> best_i2(f1.size(), -1), best_d(f1.size(), std::numeric_limits<int>::max());
+  constexpr int kNone = std::numeric_limits<int>::max();
+  std::vector<int> best_i2(f1.size(), -1), best_d(f1.size(), kNone), second_d(f1.size(), kNone);
+  const bool ratio_test = options.nn_ratio < 1.0;
   // Without groups every pair is compared: one bulk distance row per keypoint of f1.
   const bool all_pairs = (groups1 == nullptr || groups2 == nullptr) && !f2.empty() && f2.descriptors.isContinuous();
   std::vector<int> dist(all_pairs ? f2.size() : 0);
@@ -126,10 +128,13 @@ std::vector<Match> search_epipolar(const FrameFeatures& f1, const FrameFeatures&
     if (!(line_norm2 > 0)) return;
     const uint8_t* q = f1.descriptor(i1);
     if (all_pairs) hamming256_many(q, f2.descriptor(0), f2.size(), f2.descriptors.step[0], dist.data());
+    auto& best = best_d[static_cast<size_t>(i1)];
+    auto& second = second_d[static_cast<size_t>(i1)];
+    auto& best_index = best_i2[static_cast<size_t>(i1)];
     for (int i2 : candidates) {
       if (!usable(usable2, i2)) continue;
       const int d = all_pairs ? dist[static_cast<size_t>(i2)] : hamming256(q, f2.descriptor(i2));
-      if (d > options.max_distance || d >= best_d[static_cast<size_t>(i1)]) continue;
+      if (d > options.max_distance || d >= (ratio_test ? second : best)) continue;
       const Vec2& x2 = f2.undistorted_px[static_cast<size_t>(i2)];
       const int level2 = f2.level(i2);
       if (geometry.epipole2) {
@@ -138,12 +143,28 @@ std::vector<Match> search_epipolar(const FrameFeatures& f1, const FrameFeatures&
       }
       const double num = l.x() * x2.x() + l.y() * x2.y() + l.z();
       if (num * num / line_norm2 >= options.chi2 * f2.levels.sigma2[static_cast<size_t>(level2)]) continue;
-      best_d[static_cast<size_t>(i1)] = d;
-      best_i2[static_cast<size_t>(i1)] = i2;
+      // A candidate at the best one's place (within distinct_sigmas of the coarser level) is
+      // the same corner: it may replace the best but is no rival.
+      bool same_place = false;
+      if (ratio_test && best_index >= 0) {
+        const int level_b = std::max(level2, f2.level(best_index));
+        const double r = options.distinct_sigmas * options.distinct_sigmas * f2.levels.sigma2[static_cast<size_t>(level_b)];
+        same_place = (x2 - f2.undistorted_px[static_cast<size_t>(best_index)]).squaredNorm() <= r;
+      }
+      if (d < best) {
+        if (best_index >= 0 && !same_place) second = best;
+        best = d;
+        best_index = i2;
+      } else if (!same_place) {
+        second = d;
+      }
     }
   });
   for (int i1 = 0; i1 < static_cast<int>(f1.size()); ++i1) {
-    if (best_i2[static_cast<size_t>(i1)] >= 0) proposals.push_back({i1, best_i2[static_cast<size_t>(i1)], best_d[static_cast<size_t>(i1)]});
+    const size_t k = static_cast<size_t>(i1);
+    if (best_i2[k] < 0) continue;
+    if (ratio_test && second_d[k] != kNone && !(best_d[k] < options.nn_ratio * second_d[k])) continue;
+    proposals.push_back({i1, best_i2[k], best_d[k]});
   }
   return finish(std::move(proposals), f1, f2, options.check_orientation);
 }

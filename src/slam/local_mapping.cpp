@@ -195,7 +195,9 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
     if (median_depths[n] <= 0 || baseline / median_depths[n] < 0.01) continue;  // too little baseline
     const feature::FrameFeatures& f2 = neighbours[n]->features();
     const auto geo = feature::epipolar_geometry(T1, T2, K);
-    const auto matches = feature::search_epipolar(f1, f2, geo, {}, &usable1, &usable2[n]);
+    feature::EpipolarSearchOptions so;
+    so.nn_ratio = options_.triangulation_nn_ratio;
+    const auto matches = feature::search_epipolar(f1, f2, geo, so, &usable1, &usable2[n]);
     const Mat34 P2 = projection_matrix(K, T2);
     for (const auto& m : matches) {
       const size_t i1 = static_cast<size_t>(m.i1), i2 = static_cast<size_t>(m.i2);
@@ -237,6 +239,14 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
       map_->add_point(p);
       recent_points_.push_back(p);
       ++n_created;
+    }
+    if (spdlog::should_log(spdlog::level::debug)) {
+      std::vector<double> depth;
+      for (const auto& c : created) depth.push_back((T1 * c.p_w).z());
+      std::nth_element(depth.begin(), depth.begin() + static_cast<long>(depth.size() / 2), depth.end());
+      spdlog::debug("keyframe {} (frame {}): {} new points of {} triangulated, median new depth {:.3f}, keyframe median depth {:.3f}",
+                    kf.id(), kf.frame_index(), n_created, created.size(), depth.empty() ? 0.0 : depth[depth.size() / 2],
+                    kf.median_depth());
     }
   }
   std::lock_guard slock(stats_mutex_);

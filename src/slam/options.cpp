@@ -50,6 +50,12 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.triangulation_min_parallax_deg = s.number_or("DarkSLAM.mapping.minParallaxDeg", o.triangulation_min_parallax_deg);
   if (!(o.triangulation_min_parallax_deg >= 0 && o.triangulation_min_parallax_deg < 90))
     bad("DarkSLAM.mapping.minParallaxDeg must be within [0, 90) degrees");
+  o.triangulation_nn_ratio = s.number_or("DarkSLAM.mapping.epipolarRatio", o.triangulation_nn_ratio);
+  if (!(o.triangulation_nn_ratio > 0 && o.triangulation_nn_ratio <= 1))
+    bad("DarkSLAM.mapping.epipolarRatio must be within (0, 1] (1: no test)");
+  o.motion_wide_radius_px = s.number_or("DarkSLAM.tracking.wideRadius", o.motion_wide_radius_px);
+  if (!(o.motion_wide_radius_px >= 0 && o.motion_wide_radius_px <= 500))
+    bad("DarkSLAM.tracking.wideRadius must be within [0, 500] px (0: off)");
   o.vocabulary = s.string("DarkSLAM.vocabulary").value_or(o.vocabulary);
   const int loop_closing = s.integer_or("DarkSLAM.loopClosing", o.loop_closing ? 1 : 0);
   if (loop_closing != 0 && loop_closing != 1) bad("DarkSLAM.loopClosing must be 0 or 1");
@@ -73,11 +79,13 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 std::string SlamOptions::describe() const {
   return fmt::format(
       "{}\ninit: {}x features, frames with more than {} keypoints, matches for 5% of the reference's keypoints within [{}, {}], {} RANSAC iterations, {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
-      "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz; lost: {}{}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg; seed {}\n"
+      "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz, {}; lost: {}{}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg, {}; seed {}\n"
       "vocabulary: {}; loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
       extractor.describe(), init_features_factor, init_min_keypoints, two_view.min_triangulated, two_view.min_matches,
       two_view.ransac_iterations, two_view.min_parallax_deg, two_view.min_triangulated, init_min_map_points,
       init_search_window, init_max_frames, min_inliers_tracking, min_inliers_motion, keyframe_ref_ratio, frame_rate_hz,
+      motion_wide_radius_px > 0 ? fmt::format("prediction corrected in a {} px window", motion_wide_radius_px)
+                                : std::string("constant-velocity prediction"),
       relocalize ? "relocalize" : "no relocalization",
       !relocalize ? std::string()
                   : (relocalize_speed_factor > 0
@@ -87,7 +95,9 @@ std::string SlamOptions::describe() const {
                              ? fmt::format(", confirmed when the local map matches {}x as well as tracking did",
                                            relocalize_min_match_share)
                              : std::string()),
-      lost_seconds_before_new_map, local_ba_iterations, covisible_for_triangulation, triangulation_min_parallax_deg, seed,
+      lost_seconds_before_new_map, local_ba_iterations, covisible_for_triangulation, triangulation_min_parallax_deg,
+      triangulation_nn_ratio < 1 ? fmt::format("epipolar ratio {}", triangulation_nn_ratio) : std::string("no epipolar ratio test"),
+      seed,
       vocabulary.empty() ? std::string("the default (DARKSLAM_VOCAB, data/vocab)") : vocabulary,
       loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
       final_ba_iterations > 0 ? fmt::format("{} iterations", final_ba_iterations) : std::string("off"),

@@ -52,6 +52,13 @@ struct SlamOptions {
   // uses 1.15 deg (cos 0.9998); a camera turning fast near a wall makes a keyframe every frame
   // with a few cm of baseline, and at that angle nothing in the new view gets triangulated.
   double triangulation_min_parallax_deg = 0.57;
+  // A triangulation match must be this much closer (descriptor distance) than any look-alike
+  // elsewhere on the epipolar line (DarkSLAM.mapping.epipolarRatio; 1: no test, as ORB-SLAM2;
+  // feature/matcher.h EpipolarSearchOptions::nn_ratio).
+  double triangulation_nn_ratio = 1.0;
+  // Motion-model tracking first corrects the constant-velocity prediction with unambiguous
+  // matches in a window of this radius (level-0 px; DarkSLAM.tracking.wideRadius; 0: off).
+  double motion_wide_radius_px = 0.0;
   bool local_mapping_thread = true;  // false: mapping runs inline (deterministic, for tests)
 
   uint64_t seed = 0;                 // RANSAC sampling

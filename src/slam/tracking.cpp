@@ -416,16 +416,15 @@ int Tracking::optimize_and_discard(Frame& frame, bool map_locked) {
   return r.n_inliers;
 }
 
-bool Tracking::track_with_motion_model(Frame& frame, const SE3& velocity) {
-  frame.T_c_w = velocity * *last_frame_.T_c_w;
-  frame.clear_matches();
+void Tracking::project_last_frame(const SE3& T_c_w, std::vector<feature::ProjectionQuery>& queries,
+                                  std::vector<map::MapPointPtr>& points) const {
+  queries.clear();
+  points.clear();
   const auto& lf = *last_frame_.features;
-  std::vector<feature::ProjectionQuery> queries;
-  std::vector<map::MapPointPtr> query_points;
   for (size_t i = 0; i < last_frame_.size(); ++i) {
     const auto& p = last_frame_.points[i];
     if (!p || p->bad() || last_frame_.outlier[i]) continue;
-    const Vec3 p_c = *frame.T_c_w * p->position();
+    const Vec3 p_c = T_c_w * p->position();
     if (p_c.z() <= 0) continue;
     feature::ProjectionQuery q;
     q.px = camera_.project_undistorted(p_c);
@@ -433,34 +432,67 @@ bool Tracking::track_with_motion_model(Frame& frame, const SE3& velocity) {
     q.descriptor = p->descriptor().data();
     q.angle_deg = lf.angle(static_cast<int>(i));
     queries.push_back(q);
-    query_points.push_back(p);
+    points.push_back(p);
   }
+}
+
+int Tracking::search_from(Frame& frame, const SE3& T_c_w, const feature::ProjectionSearchOptions& so, bool widen) {
+  frame.T_c_w = T_c_w;
+  frame.clear_matches();
+  std::vector<feature::ProjectionQuery> queries;
+  std::vector<map::MapPointPtr> points;
+  project_last_frame(T_c_w, queries, points);
+  auto assign = [&](const std::vector<int>& m) {
+    int n = 0;
+    for (size_t k = 0; k < m.size(); ++k)
+      if (m[k] >= 0) frame.points[static_cast<size_t>(m[k])] = points[k], ++n;
+    return n;
+  };
+  int n = assign(feature::search_by_projection(queries, *frame.features, so));
+  if (n < 20 && widen) {
+    frame.clear_matches();
+    feature::ProjectionSearchOptions wider = so;
+    wider.radius = 2 * so.radius;
+    n = assign(feature::search_by_projection(queries, *frame.features, wider));
+  }
+  if (n < 20) {
+    spdlog::debug("frame {}: motion model found {} matches of {} projected points", frame.index, n, queries.size());
+    return 0;
+  }
+  const int inliers = optimize_and_discard(frame, true);
+  for (size_t i = 0; i < frame.size(); ++i)
+    if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
+  spdlog::debug("frame {}: motion model {} matches, {} inliers", frame.index, n, inliers);
+  return inliers;
+}
+
+bool Tracking::track_with_motion_model(Frame& frame, const SE3& velocity) {
+  const SE3 predicted = velocity * *last_frame_.T_c_w;
   feature::ProjectionSearchOptions so;
-  so.radius = 15;  // ORB-SLAM2's monocular window
+  so.radius = 15;  // ORB-SLAM2's monocular window (30 when it finds too few)
   so.levels_below = 1;
   so.levels_above = 1;
   so.nn_ratio = 0.9;
   so.check_orientation = true;
-  auto assign = [&](const std::vector<int>& m) {
-    int n = 0;
-    for (size_t k = 0; k < m.size(); ++k)
-      if (m[k] >= 0) frame.points[static_cast<size_t>(m[k])] = query_points[k], ++n;
-    return n;
-  };
-  int n = assign(feature::search_by_projection(queries, *frame.features, so));
-  if (n < 20) {
-    frame.clear_matches();
-    so.radius = 30;
-    n = assign(feature::search_by_projection(queries, *frame.features, so));
+  SE3 start = predicted;
+  bool corrected = false;
+  if (options_.motion_wide_radius_px > 0) {
+    // A turn that starts or stops moves the view by more than half the period of a repeated
+    // texture (planks, shelves, tiles) from where constant velocity puts it, and the narrow
+    // window then locks onto the neighbouring copies, consistently enough to pass. A wide
+    // window that keeps only unambiguous matches (no look-alike elsewhere in it) first
+    // corrects the prediction (opt-in: docs/benchmarks.md, "Repeated texture").
+    feature::ProjectionSearchOptions wide = so;
+    wide.radius = options_.motion_wide_radius_px;
+    wide.nn_ratio = 0.8;
+    wide.distinct_sigmas = 3.0;
+    const int wide_inliers = search_from(frame, predicted, wide, false);
+    spdlog::debug("frame {}: {} inliers from unambiguous wide matches", frame.index, wide_inliers);
+    if (wide_inliers >= options_.min_inliers_tracking) start = *frame.T_c_w, corrected = true;
   }
-  if (n < 20) {
-    spdlog::debug("frame {}: motion model found {} matches of {} projected points", frame.index, n, queries.size());
-    return false;
-  }
-  const int inliers = optimize_and_discard(frame, true);
-  spdlog::debug("frame {}: motion model {} matches, {} inliers", frame.index, n, inliers);
-  for (size_t i = 0; i < frame.size(); ++i)
-    if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
+  int inliers = search_from(frame, start, so, true);
+  // A wrong correction must not lose a frame that constant velocity would have tracked.
+  if (inliers < options_.min_inliers_motion && corrected) inliers = search_from(frame, predicted, so, true);
   return inliers >= options_.min_inliers_motion;
 }
 

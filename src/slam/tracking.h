@@ -84,6 +84,12 @@ class Tracking {
   bool create_initial_map(Frame& frame, const InitializationResult& init, std::string& why);
   // Projects the last frame's points with the pose velocity * T_last_w.
   bool track_with_motion_model(Frame& frame, const SE3& velocity);
+  // The last frame's points projected with T_c_w as projection-search queries.
+  void project_last_frame(const SE3& T_c_w, std::vector<feature::ProjectionQuery>& queries,
+                          std::vector<map::MapPointPtr>& points) const;
+  // Projection search of the last frame's points from T_c_w (twice the radius when it finds too
+  // few and `widen`), then the pose optimized on the matches; returns the inliers (0: too few).
+  int search_from(Frame& frame, const SE3& T_c_w, const feature::ProjectionSearchOptions& so, bool widen);
   bool track_reference_keyframe(Frame& frame);
   // match_share: inliers over the local-map points predicted in view.
   bool track_local_map(Frame& frame, int& inliers, double& match_share);

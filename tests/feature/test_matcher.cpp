@@ -204,6 +204,33 @@ TEST(ProjectionSearch, RatioTestAppliesWithinALevelOnly) {
   EXPECT_EQ(search_by_projection(q, frame_with_levels(2), options)[0], 0) << "different levels: no ratio test";
 }
 
+// Repeated texture: a look-alike elsewhere in the window rejects the match at any level; the
+// same corner found again at the next level (at the same place) does not.
+TEST(ProjectionSearch, DistinctPlaceRatioTestRejectsLookAlikesOnly) {
+  std::mt19937 rng(16);
+  const cv::Mat base = test::random_descriptors(1, rng);
+  const cv::Mat query = test::flip_bits(base, 0, 20, rng);
+  const cv::Mat rival = test::flip_bits(query, 0, 22, rng);
+  ProjectionSearchOptions options;
+  options.radius = 30;
+  options.levels_above = 1;
+  const std::vector<ProjectionQuery> q = {{Vec2(200, 200), 1, query.ptr<uint8_t>(0)}};
+  // The look-alike 20 px away at the next level: ORB-SLAM2's test (same level only) keeps it.
+  const FrameFeatures periodic =
+      test::make_features({test::keypoint(200, 200, 1), test::keypoint(220, 200, 2)}, stack({base, rival}));
+  EXPECT_EQ(search_by_projection(q, periodic, options)[0], 0);
+  options.distinct_sigmas = 3.0;
+  EXPECT_EQ(search_by_projection(q, periodic, options)[0], -1) << "a look-alike elsewhere in the window";
+  // The same corner at the next level, 1 px off: no rival.
+  const FrameFeatures same_corner =
+      test::make_features({test::keypoint(200, 200, 1), test::keypoint(201, 200, 2)}, stack({base, rival}));
+  EXPECT_EQ(search_by_projection(q, same_corner, options)[0], 0);
+  // A distinct keypoint far worse than the best is no rival either.
+  const FrameFeatures distinctive = test::make_features({test::keypoint(200, 200, 1), test::keypoint(220, 200, 2)},
+                                                        stack({base, test::flip_bits(query, 0, 90, rng)}));
+  EXPECT_EQ(search_by_projection(q, distinctive, options)[0], 0);
+}
+
 TEST(ProjectionSearch, OrientationCheckDropsInconsistentMatches) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> ux(20, 620), uy(20, 460);
@@ -373,6 +400,32 @@ TEST(EpipolarSearch, MatchesAlongEpipolarLinesOnly) {
   std::vector<uint8_t> usable1(f1.size(), 1);
   for (int i = 50; i < 150; ++i) usable1[static_cast<size_t>(i)] = 0;
   for (const Match& m : search_epipolar(f1, f2, g, {}, &usable1)) EXPECT_GE(m.i1, 150);
+}
+
+// Two look-alikes on the epipolar line (repeated texture along the motion): with nn_ratio the
+// match is dropped; a duplicate of the best at the same place (another level) is no rival.
+TEST(EpipolarSearch, RatioTestDropsLookAlikesOnTheLine) {
+  std::mt19937 rng(17);
+  // Image 2 translated along x: epipolar lines are horizontal (rows).
+  Mat33 K;
+  K << 500, 0, 320, 0, 500, 240, 0, 0, 1;
+  const SE3 T1, T2(Mat33::Identity(), Vec3(-0.1, 0, 0));
+  const EpipolarGeometry g = epipolar_geometry(T1, T2, K);
+  const cv::Mat d1 = test::random_descriptors(1, rng);
+  const cv::Mat near = test::flip_bits(d1, 0, 10, rng), rival = test::flip_bits(d1, 0, 11, rng);
+  const FrameFeatures f1 = test::make_features({test::keypoint(300, 200, 0)}, d1);
+  const FrameFeatures line2 =
+      test::make_features({test::keypoint(260, 200, 0), test::keypoint(220, 200, 0)}, stack({near, rival}));
+  EpipolarSearchOptions options;
+  options.check_orientation = false;
+  ASSERT_EQ(search_epipolar(f1, line2, g, options).size(), 1u) << "ORB-SLAM2: the closest on the line";
+  options.nn_ratio = 0.9;
+  EXPECT_TRUE(search_epipolar(f1, line2, g, options).empty());
+  const FrameFeatures same_place =
+      test::make_features({test::keypoint(260, 200, 0), test::keypoint(260.5, 200, 1)}, stack({near, rival}));
+  const auto kept = search_epipolar(f1, same_place, g, options);
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(kept[0].i2, 0);
 }
 
 // 200 true pairs spread over 20 groups; 30 partners sit in another group and must not be found.

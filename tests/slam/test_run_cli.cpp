@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <tuple>
 #include <utility>
 #include <vector>
 #include <nlohmann/json.hpp>
@@ -328,6 +329,16 @@ TEST(RunCli, BadInputIsAClearError) {
                         " --out " + (dir / "o").string() + " -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("reloc.yaml: DarkSLAM.tracking.relocalize must be 0 or 1"), std::string::npos) << r.output;
+  for (const auto& [key, value, message] :
+       {std::tuple{"DarkSLAM.mapping.epipolarRatio", "1.5", "DarkSLAM.mapping.epipolarRatio must be within (0, 1]"},
+        std::tuple{"DarkSLAM.tracking.wideRadius", "-3", "DarkSLAM.tracking.wideRadius must be within [0, 500] px"}}) {
+    test::write_file(dir / "value.yaml",
+                     io::read_file(fs::path(tum()) / "camera.yaml") + "\n" + key + ": " + value + "\n");
+    r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "value.yaml").string() +
+                          " --out " + (dir / "o").string() + " -q");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find(std::string("value.yaml: ") + message), std::string::npos) << r.output;
+  }
   for (const auto& [key, message] : std::vector<std::pair<std::string, std::string>>{
            {"DarkSLAM.tracking.relocalizeSpeedFactor: -1", "DarkSLAM.tracking.relocalizeSpeedFactor must be >= 0"},
            {"DarkSLAM.tracking.relocalizeMinMatchShare: 1.5",
