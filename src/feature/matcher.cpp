@@ -194,14 +194,10 @@ namespace {
 // candidates[k]'s; -1: taken).
 int distinct_second(const FrameFeatures& frame, const std::vector<int>& candidates, const std::vector<int>& distances,
                     int best_i, double sigmas) {
-  const Vec2& at = frame.undistorted_px[static_cast<size_t>(best_i)];
   int second = std::numeric_limits<int>::max();
   for (size_t k = 0; k < candidates.size(); ++k) {
     const int i = candidates[k];
-    if (i == best_i || distances[k] < 0 || distances[k] >= second) continue;
-    const int level = std::max(frame.level(i), frame.level(best_i));
-    const double r2 = sigmas * sigmas * frame.levels.sigma2[static_cast<size_t>(level)];
-    if ((frame.undistorted_px[static_cast<size_t>(i)] - at).squaredNorm() <= r2) continue;
+    if (i == best_i || distances[k] < 0 || distances[k] >= second || same_place(frame, i, best_i, sigmas)) continue;
     second = distances[k];
   }
   return second;
@@ -222,12 +218,13 @@ std::vector<int> projection_search(const std::vector<ProjectionQuery>& queries, 
     const int max_level = level + options.levels_above;
     frame.features_in_area(query.px.x(), query.px.y(), r, min_level, max_level, candidates);
     int best = std::numeric_limits<int>::max(), second = best, best_level = -1, second_level = -1, best_i = -1;
-    distances.assign(candidates.size(), -1);
+    const bool keep_distances = options.distinct_sigmas > 0;
+    if (keep_distances) distances.assign(candidates.size(), -1);
     for (size_t k = 0; k < candidates.size(); ++k) {
       const int i = candidates[k];
       if (taken != nullptr && (*taken)[static_cast<size_t>(i)]) continue;
       const int d = hamming256(query.descriptor, frame.descriptor(i));
-      distances[k] = d;
+      if (keep_distances) distances[k] = d;
       if (d < best) {
         second = best, second_level = best_level;
         best = d, best_level = frame.level(i), best_i = i;
@@ -295,6 +292,12 @@ std::vector<int> search_by_projection(const std::vector<ProjectionQuery>& querie
     if (i >= 0) taken[static_cast<size_t>(i)] = 1;
   }
   return result;
+}
+
+bool same_place(const FrameFeatures& frame, int a, int b, double sigmas) {
+  const int level = std::max(frame.level(a), frame.level(b));
+  const double r2 = sigmas * sigmas * frame.levels.sigma2[static_cast<size_t>(level)];
+  return (frame.undistorted_px[static_cast<size_t>(a)] - frame.undistorted_px[static_cast<size_t>(b)]).squaredNorm() <= r2;
 }
 
 }  // namespace darkslam::feature

@@ -62,6 +62,11 @@ std::vector<Match> match_brute_force(const cv::Mat& d1, const cv::Mat& d2, doubl
 // are angle1 - angle2 in degrees; returns a flag per entry (true = consistent).
 std::vector<bool> rotation_consistent(const std::vector<float>& angle_differences_deg);
 
+// True when keypoints a and b of `frame` lie within `sigmas` sigmas (of the coarser of their
+// levels) of each other: the same corner found at two levels, not two look-alikes (the
+// distinct-place ratio tests of the projection and epipolar searches).
+bool same_place(const FrameFeatures& frame, int a, int b, double sigmas);
+
 // Monocular initialization (ORB-SLAM2 SearchForInitialization). For each level-0 keypoint i1 of
 // f1, candidates are the level-0 keypoints of f2 within `window` px of prev_matched_px[i1]; the
 // best must be within TH_LOW and below nn_ratio times the second best; a keypoint of f2 goes to

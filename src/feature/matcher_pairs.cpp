@@ -145,17 +145,12 @@ std::vector<Match> search_epipolar(const FrameFeatures& f1, const FrameFeatures&
       if (num * num / line_norm2 >= options.chi2 * f2.levels.sigma2[static_cast<size_t>(level2)]) continue;
       // A candidate at the best one's place (within distinct_sigmas of the coarser level) is
       // the same corner: it may replace the best but is no rival.
-      bool same_place = false;
-      if (ratio_test && best_index >= 0) {
-        const int level_b = std::max(level2, f2.level(best_index));
-        const double r = options.distinct_sigmas * options.distinct_sigmas * f2.levels.sigma2[static_cast<size_t>(level_b)];
-        same_place = (x2 - f2.undistorted_px[static_cast<size_t>(best_index)]).squaredNorm() <= r;
-      }
+      const bool duplicate = ratio_test && best_index >= 0 && same_place(f2, i2, best_index, options.distinct_sigmas);
       if (d < best) {
-        if (best_index >= 0 && !same_place) second = best;
+        if (best_index >= 0 && !duplicate) second = best;
         best = d;
         best_index = i2;
-      } else if (!same_place) {
+      } else if (!duplicate) {
         second = d;
       }
     }
