@@ -48,16 +48,16 @@ nlohmann::json blackout_recovery(const Blackout& b, const std::vector<io::FrameS
 
 nlohmann::json loop_closing_json(const slam::System& system) {
   const auto ls = system.loop_stats();
-  nlohmann::json loops = nlohmann::json::array();
-  for (const auto& e : ls.loops) {
-    loops.push_back({{"keyframe", e.keyframe_id},
-                     {"frame", e.frame_index},
-                     {"loop_keyframe", e.loop_keyframe_id},
-                     {"loop_frame", e.loop_frame_index},
-                     {"sim3_inliers", e.sim3_inliers},
-                     {"matches", e.matches},
-                     {"scale", e.scale}});
-  }
+  auto loop_json = [](const slam::LoopClosureEvent& e) {
+    return nlohmann::json{{"keyframe", e.keyframe_id},       {"frame", e.frame_index},
+                          {"loop_keyframe", e.loop_keyframe_id}, {"loop_frame", e.loop_frame_index},
+                          {"sim3_inliers", e.sim3_inliers},  {"matches", e.matches},
+                          {"scale", e.scale},                {"rotation_deg", e.rotation_deg},
+                          {"turned_deg", e.turned_deg}};
+  };
+  nlohmann::json loops = nlohmann::json::array(), refused = nlohmann::json::array();
+  for (const auto& e : ls.loops) loops.push_back(loop_json(e));
+  for (const auto& e : ls.refused) refused.push_back(loop_json(e));
   nlohmann::json merges = nlohmann::json::array();
   for (const auto& e : ls.merges) {
     merges.push_back({{"map", e.from_map},
@@ -75,6 +75,7 @@ nlohmann::json loop_closing_json(const slam::System& system) {
   }
   return {{"enabled", system.loop_closing_enabled()},
           {"loops", loops},
+          {"refused", refused},
           {"merges", merges},
           {"global_ba_completed", ls.global_ba_completed},
           {"global_ba_aborted", ls.global_ba_aborted}};

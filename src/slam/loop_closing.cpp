@@ -1,7 +1,10 @@
 #include "slam/loop_closing.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <numbers>
+#include <optional>
 #include <set>
 
 #include "common/timer.h"
@@ -31,6 +34,40 @@ class PauseMapping {
  private:
   LocalMapping& m_;
 };
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+// A loop's rotation correction may be up to loop_max_rotation_share of the turn since the loop
+// keyframe plus this allowance: a tracker that turned 90 degrees cannot have drifted 90 (a
+// look-alike chart on another wall: 100 deg after 129 turned, measured), while the worst true
+// loop measured corrected 67 deg after 511 (the outward gaze's repeated texture, docs).
+constexpr double kTurnAllowanceDeg = 20.0;
+
+// The loop as an event, with the rotation it corrects and the rotation the camera turned since
+// the loop keyframe (the sum over the map's keyframes between the two, in id order). The caller
+// holds the map mutex.
+LoopClosureEvent loop_event(const map::Map& map, const LoopMatch& loop) {
+  LoopClosureEvent ev;
+  ev.keyframe_id = loop.keyframe->id();
+  ev.loop_keyframe_id = loop.loop_keyframe->id();
+  ev.frame_index = loop.keyframe->frame_index();
+  ev.loop_frame_index = loop.loop_keyframe->frame_index();
+  ev.sim3_inliers = loop.sim3_inliers;
+  ev.matches = loop.matches;
+  ev.scale = loop.S_c_w.scale();
+  std::optional<Quat> prev;
+  const auto& kfs = map.keyframes();
+  for (auto it = kfs.lower_bound(ev.loop_keyframe_id); it != kfs.end() && it->first <= ev.keyframe_id; ++it) {
+    const Quat q = it->second->T_c_w().quat();
+    if (prev) ev.turned_deg += q.angularDistance(*prev) * kRadToDeg;
+    prev = q;
+  }
+  ev.rotation_deg = loop.S_c_w.quat().angularDistance(loop.keyframe->T_c_w().quat()) * kRadToDeg;
+  return ev;
+}
+
+bool plausible(const LoopClosureEvent& ev, double share) {
+  return share <= 0 || ev.rotation_deg <= share * (ev.turned_deg + kTurnAllowanceDeg);
+}
 
 }  // namespace
 
@@ -91,15 +128,26 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
   std::optional<LoopMatch> loop;
   std::string why;
   size_t n_candidates = 0;
+  LoopClosureEvent ev;
   {
     std::lock_guard lock(map->mutex());
     const auto candidates = detector_.detect(*map, kf);
     n_candidates = candidates.size();
     if (!candidates.empty()) loop = detector_.verify(kf, candidates, why);
+    if (loop) ev = loop_event(*map, *loop);
   }
   {
     std::lock_guard lock(stats_mutex_);
     stats_.detect_ms.push_back(clock.elapsed_ms());
+  }
+  if (loop && !plausible(ev, options_.loop_max_rotation_share)) {
+    spdlog::info("loop refused: keyframe {} (frame {}) with keyframe {} (frame {}), {} Sim3 inliers: it would turn the "
+                 "map {:.1f} deg, more than {}x the {:.1f} deg turned since + {} deg",
+                 ev.keyframe_id, ev.frame_index, ev.loop_keyframe_id, ev.loop_frame_index, ev.sim3_inliers,
+                 ev.rotation_deg, options_.loop_max_rotation_share, ev.turned_deg, kTurnAllowanceDeg);
+    std::lock_guard lock(stats_mutex_);
+    stats_.refused.push_back(ev);
+    return;
   }
   if (!loop) {
     if (n_candidates > 0) {
@@ -109,18 +157,10 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
     if (try_merge(map, kf) && options_.global_ba_iterations > 0) start_global_ba(map);
     return;
   }
-  LoopClosureEvent ev;
-  ev.keyframe_id = kf->id();
-  ev.loop_keyframe_id = loop->loop_keyframe->id();
-  ev.frame_index = kf->frame_index();
-  ev.loop_frame_index = loop->loop_keyframe->frame_index();
-  ev.sim3_inliers = loop->sim3_inliers;
-  ev.matches = loop->matches;
-  ev.scale = loop->S_c_w.scale();
   spdlog::info("loop detected: keyframe {} (frame {}) with keyframe {} (frame {}): {} Sim3 inliers, {} matches, "
-               "scale {:.3f}",
+               "scale {:.3f}, rotation {:.1f} deg after {:.1f} deg turned",
                ev.keyframe_id, ev.frame_index, ev.loop_keyframe_id, ev.loop_frame_index, ev.sim3_inliers, ev.matches,
-               ev.scale);
+               ev.scale, ev.rotation_deg, ev.turned_deg);
   clock.restart();
   if (!correct_loop(*map, *loop)) {
     spdlog::info("loop not closed: keyframe {} or {} was culled meanwhile", ev.keyframe_id, ev.loop_keyframe_id);

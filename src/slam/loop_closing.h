@@ -44,10 +44,15 @@ struct LoopClosureEvent {
   int sim3_inliers = 0;
   int matches = 0;
   double scale = 1.0;  // of the correction S_corrected * S_before^-1 of the current keyframe
+  double rotation_deg = 0;  // the rotation of that correction
+  double turned_deg = 0;    // the camera's rotation from the loop keyframe to the current one
 };
 
 struct LoopStats {
   std::vector<LoopClosureEvent> loops;
+  // Verified loops refused because their rotation correction exceeds what drift can explain
+  // (SlamOptions::loop_max_rotation_share).
+  std::vector<LoopClosureEvent> refused;
   std::vector<double> detect_ms;          // per keyframe: detection and, when a candidate, verification
   std::vector<double> correct_ms;         // per loop: the whole correction, essential graph included
   std::vector<double> essential_graph_ms; // per loop: the Ceres solve

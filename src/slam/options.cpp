@@ -62,6 +62,8 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.loop_closing = loop_closing == 1;
   o.global_ba_iterations = s.integer_or("DarkSLAM.loopClosing.globalBAIterations", o.global_ba_iterations);
   if (o.global_ba_iterations < 0) bad("DarkSLAM.loopClosing.globalBAIterations must be at least 0");
+  o.loop_max_rotation_share = s.number_or("DarkSLAM.loopClosing.maxRotationShare", o.loop_max_rotation_share);
+  if (!(o.loop_max_rotation_share >= 0)) bad("DarkSLAM.loopClosing.maxRotationShare must be at least 0 (0: no check)");
   o.final_ba_iterations = s.integer_or("DarkSLAM.finalBundleAdjustment", o.final_ba_iterations);
   if (o.final_ba_iterations < 0) bad("DarkSLAM.finalBundleAdjustment must be at least 0 (iterations; 0: none)");
   const int refine = s.integer_or("DarkSLAM.refineFramePoses", o.refine_frame_poses ? 1 : 0);
@@ -99,7 +101,13 @@ std::string SlamOptions::describe() const {
       triangulation_nn_ratio < 1 ? fmt::format("epipolar ratio {}", triangulation_nn_ratio) : std::string("no epipolar ratio test"),
       seed,
       vocabulary.empty() ? std::string("the default (DARKSLAM_VOCAB, data/vocab)") : vocabulary,
-      loop_closing ? "on (with a vocabulary)" : "off", global_ba_iterations,
+      !loop_closing ? std::string("off")
+                    : loop_max_rotation_share > 0
+                          ? fmt::format("on (with a vocabulary), rotation corrections up to {}x the turn since the "
+                                        "loop keyframe + 20 deg",
+                                        loop_max_rotation_share)
+                          : std::string("on (with a vocabulary), any rotation correction"),
+      global_ba_iterations,
       final_ba_iterations > 0 ? fmt::format("{} iterations", final_ba_iterations) : std::string("off"),
       refine_frame_poses ? fmt::format("refined against the final map (up to {} matches per frame)", refine_max_observations)
                          : "recomposed from reference keyframes");

@@ -69,6 +69,10 @@ struct SlamOptions {
   bool loop_closing = true;
   // Iterations of the global bundle adjustment after a loop (DarkSLAM.loopClosing.globalBAIterations; 0: none).
   int global_ba_iterations = 10;
+  // A loop is refused when the rotation it corrects is more than this share of the rotation
+  // turned since the loop keyframe (+ 20 deg): drift cannot undo most of a turn the tracker
+  // followed (DarkSLAM.loopClosing.maxRotationShare; 0: no check, as ORB-SLAM2).
+  double loop_max_rotation_share = 0.5;
   // Iterations of a global bundle adjustment of every map with tracked frames when the run ends,
   // before the final trajectories are written (DarkSLAM.finalBundleAdjustment; 0: none). Loop
   // closing's global BA runs when the loop closes; the keyframes and points added after it only

@@ -220,3 +220,44 @@ TEST(LoopClosing, ForwardRectangleLoopRemovesMostOfTheDrift) {
   EXPECT_LE(ate_with, 0.2 * ate_without) << "ATE RMSE with loop closing " << ate_with << " m, without " << ate_without
                                          << " m";
 }
+
+// The room has look-alike charts on different walls. Looking ahead along the rectangle (render
+// seed 4656), keyframe 79 (frame 241) finds the chart it sees on the west wall in keyframe 44
+// (frame 131), which saw its twin on the north wall 5.5 s earlier: 72 Sim(3) inliers and 142
+// matches pass ORB-SLAM2's checks, and closing that loop turns the map 100 deg where the camera
+// turned 129 deg in between. The map breaks and tracking is lost (measured: a second map). A
+// loop whose rotation correction exceeds half the turn since the loop keyframe (+ 20 deg) is
+// refused (DarkSLAM.loopClosing.maxRotationShare), and the run goes on in one map.
+TEST(LoopClosing, ALookAlikePlaceThatWouldUndoTheTurnIsRefused) {
+  test::TempDir dir;
+  const std::string seq = (dir / "forward").string();
+  const std::string exe = test::darkslam_exe().string();
+  auto r = test::run_command(exe + " render --scene room --trajectory rectangle --gaze forward --laps 1 --frames 400 "
+                             "--preset bright --seed 4656 --quiet --out " + seq);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  test::write_file(dir / "no_check.yaml",
+                   io::read_file(std::filesystem::path(seq) / "camera.yaml") + "\nDarkSLAM.loopClosing.maxRotationShare: 0\n");
+  auto run = [&](const std::string& out, const std::string& flags) {
+    const std::string command = exe + " run --dataset " + seq + " --no-mapping-thread --seed 1 -q --max-frames 260 " +
+                                flags + " --out " + (dir / out).string();
+    return std::async(std::launch::async, [command] { return test::run_command(command); });
+  };
+  auto checked_future = run("checked", "");
+  auto unchecked_future = run("unchecked", "--config " + (dir / "no_check.yaml").string());
+  const auto checked = checked_future.get(), unchecked = unchecked_future.get();
+  ASSERT_EQ(checked.exit_code, 0) << checked.output;
+  ASSERT_EQ(unchecked.exit_code, 0) << unchecked.output;
+
+  const auto j = nlohmann::json::parse(io::read_file(dir / "checked" / "summary.json"));
+  ASSERT_GE(j["loop_closing"]["refused"].size(), 1u) << j["loop_closing"].dump();
+  const auto& refused = j["loop_closing"]["refused"][0];
+  EXPECT_GT(refused["rotation_deg"].get<double>(), 0.5 * (refused["turned_deg"].get<double>() + 20.0));
+  EXPECT_EQ(j["loop_closures"].get<int>(), 0) << j["loop_closing"].dump();
+  EXPECT_EQ(j["maps"].get<int>(), 1);
+  EXPECT_GE(j["frames_tracked"].get<int>(), 250) << "of 260";
+
+  const auto u = nlohmann::json::parse(io::read_file(dir / "unchecked" / "summary.json"));
+  EXPECT_GE(u["loop_closures"].get<int>(), 1) << "without the check the look-alike closes a loop";
+  EXPECT_TRUE(u["loop_closing"]["refused"].empty());
+  EXPECT_GE(u["maps"].get<int>(), 2) << "and the broken map loses tracking";
+}

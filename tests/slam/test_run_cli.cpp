@@ -309,7 +309,9 @@ TEST(RunCli, BadInputIsAClearError) {
   EXPECT_NE(r.output.find("reloc.yaml: DarkSLAM.tracking.relocalize must be 0 or 1"), std::string::npos) << r.output;
   for (const auto& [key, value, message] :
        {std::tuple{"DarkSLAM.mapping.epipolarRatio", "1.5", "DarkSLAM.mapping.epipolarRatio must be within (0, 1]"},
-        std::tuple{"DarkSLAM.tracking.wideRadius", "-3", "DarkSLAM.tracking.wideRadius must be within [0, 500] px"}}) {
+        std::tuple{"DarkSLAM.tracking.wideRadius", "-3", "DarkSLAM.tracking.wideRadius must be within [0, 500] px"},
+        std::tuple{"DarkSLAM.loopClosing.maxRotationShare", "-0.5",
+                   "DarkSLAM.loopClosing.maxRotationShare must be at least 0 (0: no check)"}}) {
     test::write_file(dir / "value.yaml",
                      io::read_file(fs::path(tum()) / "camera.yaml") + "\n" + key + ": " + value + "\n");
     r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "value.yaml").string() +
