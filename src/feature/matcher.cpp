@@ -131,7 +131,8 @@ std::vector<bool> rotation_consistent(const std::vector<float>& angle_difference
 }
 
 int match_for_initialization(const FrameFeatures& f1, const FrameFeatures& f2, std::vector<Vec2>& prev_matched_px,
-                             std::vector<int>& matches12, double window, double nn_ratio, bool check_orientation) {
+                             std::vector<int>& matches12, double window, double nn_ratio, bool check_orientation,
+                             int max_level) {
   if (prev_matched_px.size() != f1.size()) {
     fail("initialization matching: {} previous positions for {} keypoints", prev_matched_px.size(), f1.size());
   }
@@ -140,9 +141,10 @@ int match_for_initialization(const FrameFeatures& f1, const FrameFeatures& f2, s
   std::vector<int> matched_distance(f2.size(), std::numeric_limits<int>::max());
   std::vector<int> candidates;
   for (int i1 = 0; i1 < static_cast<int>(f1.size()); ++i1) {
-    if (f1.level(i1) != 0) continue;
+    const int level = f1.level(i1);
+    if (level > max_level) continue;
     const Vec2& p = prev_matched_px[static_cast<size_t>(i1)];
-    f2.features_in_area(p.x(), p.y(), window, 0, 0, candidates);
+    f2.features_in_area(p.x(), p.y(), window, level, level, candidates);
     int best = std::numeric_limits<int>::max(), second = best, best_i2 = -1;
     for (int i2 : candidates) {
       const int d = hamming256(f1.descriptor(i1), f2.descriptor(i2));

@@ -67,8 +67,9 @@ std::vector<bool> rotation_consistent(const std::vector<float>& angle_difference
 // distinct-place ratio tests of the projection and epipolar searches).
 bool same_place(const FrameFeatures& frame, int a, int b, double sigmas);
 
-// Monocular initialization (ORB-SLAM2 SearchForInitialization). For each level-0 keypoint i1 of
-// f1, candidates are the level-0 keypoints of f2 within `window` px of prev_matched_px[i1]; the
+// Monocular initialization (ORB-SLAM2 SearchForInitialization). For each keypoint i1 of f1 at a
+// level up to max_level (0: the finest only, as ORB-SLAM2), candidates are the keypoints of f2
+// at the same level within `window` px (level 0) of prev_matched_px[i1]; the
 // best must be within TH_LOW and below nn_ratio times the second best; a keypoint of f2 goes to
 // the closer of two claimants. With check_orientation, the rotation histogram removes
 // inconsistent matches. Output: matches12[i1] = i2 or -1; prev_matched_px[i1] becomes the
@@ -76,7 +77,7 @@ bool same_place(const FrameFeatures& frame, int a, int b, double sigmas);
 // entries (initially f1's own undistorted positions). Returns the number of matches.
 int match_for_initialization(const FrameFeatures& f1, const FrameFeatures& f2, std::vector<Vec2>& prev_matched_px,
                              std::vector<int>& matches12, double window = 100, double nn_ratio = 0.9,
-                             bool check_orientation = true);
+                             bool check_orientation = true, int max_level = 0);
 
 // Something predicted to be seen in a frame: a map point, a last-frame keypoint, ...
 struct ProjectionQuery {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "feature/matcher.h"
 
@@ -15,6 +16,10 @@ Initializer::Initializer(const SlamOptions& options, const geometry::PinholeCame
 int Initializer::points_needed(int reference_keypoints) const {
   const int share = static_cast<int>(std::lround(kMatchShare * reference_keypoints));
   return std::clamp(share, options_.two_view.min_triangulated, options_.two_view.min_matches);
+}
+
+int Initializer::max_match_level() const {
+  return options_.init_match_levels == 0 ? std::numeric_limits<int>::max() : options_.init_match_levels - 1;
 }
 
 void Initializer::set_reference(const Frame& frame) {
@@ -93,11 +98,22 @@ InitializationResult Initializer::process(const Frame& frame) {
     return r;
   }
   std::vector<int> matches12;
-  const int n_matches = feature::match_for_initialization(*reference_->features, *frame.features, prev_matched_px_,
-                                                          matches12, options_.init_search_window, 0.9f, true);
   r.min_points = points_needed(static_cast<int>(reference_->size()));
+  // The finest level first (ORB-SLAM2); the coarser ones, less noisy in the dark, when it
+  // falls short of the matches a pair needs.
+  const std::vector<Vec2> prev_px = prev_matched_px_;
+  int n_matches = feature::match_for_initialization(*reference_->features, *frame.features, prev_matched_px_, matches12,
+                                                    options_.init_search_window, 0.9f, true, 0);
+  bool coarser = false;
+  if (n_matches < r.min_points && max_match_level() > 0) {
+    prev_matched_px_ = prev_px;
+    n_matches = feature::match_for_initialization(*reference_->features, *frame.features, prev_matched_px_, matches12,
+                                                  options_.init_search_window, 0.9f, true, max_match_level());
+    coarser = true;
+  }
   if (n_matches < r.min_points) {
-    r.status = fmt::format("too few matches with the reference ({} < {}); new reference", n_matches, r.min_points);
+    r.status = fmt::format("too few matches with the reference ({} < {}{}); new reference", n_matches, r.min_points,
+                           coarser ? ", every level" : "");
     set_reference(frame);
     return r;
   }
@@ -113,7 +129,7 @@ InitializationResult Initializer::process(const Frame& frame) {
   tv.seed = options_.seed + attempt_++;
   r.two_view = geometry::reconstruct_two_view(p1, p2, camera_.K(), tv);
   if (!r.two_view.ok) {
-    r.status = fmt::format("{} matches: {}", n_matches, r.two_view.failure);
+    r.status = fmt::format("{} matches{}: {}", n_matches, coarser ? " (every level)" : "", r.two_view.failure);
     r.rotation_only = r.two_view.rotation_only;
     r.R_c_ref = r.two_view.R_c2_c1_rotation;
     if (r.rotation_only) return r;
@@ -136,8 +152,8 @@ InitializationResult Initializer::process(const Frame& frame) {
     return r;
   }
   r.ok = true;
-  r.status = fmt::format("initialized from frames {} and {}: {} (R_H {:.2f}), {} points, parallax {:.1f} deg",
-                         reference_->index, frame.index,
+  r.status = fmt::format("initialized from frames {} and {}{}: {} (R_H {:.2f}), {} points, parallax {:.1f} deg",
+                         reference_->index, frame.index, coarser ? " (matched at every level)" : "",
                          r.two_view.model == geometry::TwoViewModel::Homography ? "homography" : "fundamental",
                          r.two_view.score_ratio_h, r.two_view.n_triangulated, r.two_view.parallax_deg);
   r.reference = *reference_;

@@ -44,6 +44,8 @@ class Initializer {
   // The same share is asked of every frame, between two-view's min_triangulated good points and
   // DarkSLAM.init.minMatches.
   static constexpr double kMatchShare = 0.05;
+  // The coarsest pyramid level whose keypoints are matched (SlamOptions::init_match_levels).
+  int max_match_level() const;
   int points_needed(int reference_keypoints) const;
   bool has_reference() const { return reference_.has_value(); }
 

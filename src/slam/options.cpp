@@ -28,6 +28,8 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   o.init_min_keypoints = s.integer_or("DarkSLAM.init.minKeypoints", o.init_min_keypoints);
   o.init_search_window = s.integer_or("DarkSLAM.init.searchWindow", o.init_search_window);
   o.init_max_frames = s.integer_or("DarkSLAM.init.maxFrames", o.init_max_frames);
+  o.init_match_levels = s.integer_or("DarkSLAM.init.matchLevels", o.init_match_levels);
+  if (o.init_match_levels < 0) bad("DarkSLAM.init.matchLevels must be at least 0 (0: every level, 1: the finest only)");
   o.init_min_map_points = s.integer_or("DarkSLAM.init.minMapPoints", o.init_min_map_points);
   o.two_view.min_parallax_deg = s.number_or("DarkSLAM.init.minParallaxDeg", o.two_view.min_parallax_deg);
   o.two_view.min_triangulated = s.integer_or("DarkSLAM.init.minTriangulated", o.two_view.min_triangulated);
@@ -80,10 +82,14 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
 
 std::string SlamOptions::describe() const {
   return fmt::format(
-      "{}\ninit: {}x features, frames with more than {} keypoints, matches for 5% of the reference's keypoints within [{}, {}], {} RANSAC iterations, {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
+      "{}\ninit: {}x features, frames with more than {} keypoints, matches for 5% of the reference's keypoints within [{}, {}] on {}, {} RANSAC iterations, {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
       "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz, {}; lost: {}{}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg, {}; seed {}\n"
       "vocabulary: {}; loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
       extractor.describe(), init_features_factor, init_min_keypoints, two_view.min_triangulated, two_view.min_matches,
+      init_match_levels == 1 ? std::string("the finest level")
+      : init_match_levels == 0
+          ? std::string("the finest level, every level when it falls short")
+          : fmt::format("the finest level, the finest {} levels when it falls short", init_match_levels),
       two_view.ransac_iterations, two_view.min_parallax_deg, two_view.min_triangulated, init_min_map_points,
       init_search_window, init_max_frames, min_inliers_tracking, min_inliers_motion, keyframe_ref_ratio, frame_rate_hz,
       motion_wide_radius_px > 0 ? fmt::format("prediction corrected in a {} px window", motion_wide_radius_px)

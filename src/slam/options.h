@@ -22,6 +22,13 @@ struct SlamOptions {
   geometry::TwoViewOptions two_view;
   int init_min_keypoints = 100;      // a frame with fewer cannot start initialization
   int init_search_window = 100;      // px, matching the reference frame to the current one
+  // Initialization matches the finest pyramid level's keypoints (ORB-SLAM2's
+  // SearchForInitialization) and, when those fall short of the matches a pair needs, the
+  // keypoints of this many levels from the finest, each within its own level
+  // (DarkSLAM.init.matchLevels; 0: every level; 1: the finest only, as ORB-SLAM2). In the dark
+  // the finest level is the noisiest: at 0.3 lx it matched 55-88 keypoints between
+  // consecutive frames, every level 600-700.
+  int init_match_levels = 0;
   int init_max_frames = 30;          // a reference older than this is replaced (too much motion)
   int init_min_map_points = 100;     // after the initial BA, else start again
   double frame_rate_hz = 30.0;       // Camera.fps; keyframe spacing in frames

@@ -314,6 +314,45 @@ TEST(InitializationSearch, FollowsTheMotionAndRejectsInconsistentRotation) {
   EXPECT_EQ(match_for_initialization(f1, f2, prev, matches, 10, 0.9, true), 0);
 }
 
+// Coarser levels take part up to max_level, each keypoint matched within its own level: a
+// level-2 keypoint's twin at level 0 (the same descriptor, the same place) is no candidate.
+TEST(InitializationSearch, MatchesCoarserLevelsWithinTheirOwnLevel) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> ux(40, 600), uy(40, 440);
+  const int n = 200;
+  std::vector<cv::KeyPoint> k1, k2;
+  std::vector<cv::Mat> rows2;
+  const cv::Mat d1 = test::random_descriptors(n, rng);
+  std::vector<int> truth(n, -1);
+  for (int i = 0; i < n; ++i) {
+    const double x = ux(rng), y = uy(rng);
+    const int level = i < 100 ? 0 : 2;
+    k1.push_back(test::keypoint(x, y, level, 0));
+    truth[static_cast<size_t>(i)] = static_cast<int>(k2.size());
+    k2.push_back(test::keypoint(x + 20, y + 5, level, 0));
+    rows2.push_back(test::flip_bits(d1, i, 12, rng));
+    if (level == 2 && i < 120) {  // an exact twin one level-0 pixel away, at the wrong level
+      k2.push_back(test::keypoint(x + 21, y + 5, 0, 0));
+      rows2.push_back(d1.row(i).clone());
+    }
+  }
+  const FrameFeatures f1 = test::make_features(k1, d1), f2 = test::make_features(k2, stack(rows2));
+  for (const int max_level : {0, 2}) {
+    std::vector<Vec2> prev = f1.undistorted_px;
+    std::vector<int> matches;
+    match_for_initialization(f1, f2, prev, matches, 100, 0.9, true, max_level);
+    int coarse = 0;
+    for (int i = 0; i < n; ++i) {
+      const int m = matches[static_cast<size_t>(i)];
+      if (m < 0) continue;
+      EXPECT_EQ(m, truth[static_cast<size_t>(i)]) << "keypoint " << i << ", max_level " << max_level;
+      coarse += i >= 100;
+    }
+    if (max_level == 0) EXPECT_EQ(coarse, 0) << "the finest level only";
+    if (max_level == 2) EXPECT_GE(coarse, 95) << "of the 100 level-2 pairs";
+  }
+}
+
 namespace {
 
 // Two views of 300 points; camera 2 moved 0.3 m sideways and turned 5 degrees.
