@@ -101,11 +101,12 @@ InitializationResult Initializer::process(const Frame& frame) {
   r.min_points = points_needed(static_cast<int>(reference_->size()));
   // The finest level first (ORB-SLAM2); the coarser ones, less noisy in the dark, when it
   // falls short of the matches a pair needs.
-  const std::vector<Vec2> prev_px = prev_matched_px_;
+  const bool may_widen = max_match_level() > 0;
+  const std::vector<Vec2> prev_px = may_widen ? prev_matched_px_ : std::vector<Vec2>();
   int n_matches = feature::match_for_initialization(*reference_->features, *frame.features, prev_matched_px_, matches12,
                                                     options_.init_search_window, 0.9f, true, 0);
   bool coarser = false;
-  if (n_matches < r.min_points && max_match_level() > 0) {
+  if (n_matches < r.min_points && may_widen) {
     prev_matched_px_ = prev_px;
     n_matches = feature::match_for_initialization(*reference_->features, *frame.features, prev_matched_px_, matches12,
                                                   options_.init_search_window, 0.9f, true, max_match_level());

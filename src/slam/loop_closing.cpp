@@ -40,7 +40,7 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 // keyframe plus this allowance: a tracker that turned 90 degrees cannot have drifted 90 (a
 // look-alike chart on another wall: 100 deg after 129 turned, measured), while the worst true
 // loop measured corrected 67 deg after 511 (the outward gaze's repeated texture, docs).
-constexpr double kTurnAllowanceDeg = 20.0;
+constexpr double kTurnAllowanceDeg = SlamOptions::kLoopTurnAllowanceDeg;
 
 // The loop as an event, with the rotation it corrects and the rotation the camera turned since
 // the loop keyframe (the sum over the map's keyframes between the two, in id order). The caller

@@ -110,8 +110,8 @@ std::string SlamOptions::describe() const {
       !loop_closing ? std::string("off")
                     : loop_max_rotation_share > 0
                           ? fmt::format("on (with a vocabulary), rotation corrections up to {}x the turn since the "
-                                        "loop keyframe + 20 deg",
-                                        loop_max_rotation_share)
+                                        "loop keyframe + {} deg",
+                                        loop_max_rotation_share, kLoopTurnAllowanceDeg)
                           : std::string("on (with a vocabulary), any rotation correction"),
       global_ba_iterations,
       final_ba_iterations > 0 ? fmt::format("{} iterations", final_ba_iterations) : std::string("off"),

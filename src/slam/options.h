@@ -80,6 +80,7 @@ struct SlamOptions {
   // turned since the loop keyframe (+ 20 deg): drift cannot undo most of a turn the tracker
   // followed (DarkSLAM.loopClosing.maxRotationShare; 0: no check, as ORB-SLAM2).
   double loop_max_rotation_share = 0.5;
+  static constexpr double kLoopTurnAllowanceDeg = 20.0;  // the "+ 20 deg" of that rule
   // Iterations of a global bundle adjustment of every map with tracked frames when the run ends,
   // before the final trajectories are written (DarkSLAM.finalBundleAdjustment; 0: none). Loop
   // closing's global BA runs when the loop closes; the keyframes and points added after it only
