@@ -121,6 +121,21 @@ void KeyFrame::set_bad() {
   parent_->children_.erase(this);
   T_c_parent_ = T_c_w_ * parent_->T_c_w_.inverse();
   bad_ = true;
+  release_payload();
+}
+
+void KeyFrame::release_payload() {
+  // An empty feature set with the same pyramid and bounds stands in: a late reader finds no
+  // keypoint rather than freed memory (features_in_area on it returns nothing).
+  auto stub = std::make_shared<feature::FrameFeatures>();
+  stub->levels = features_->levels;
+  stub->bounds = features_->bounds;
+  stub->descriptors = cv::Mat(0, 32, CV_8U);
+  features_ = std::move(stub);
+  points_ = {};  // also frees the culled points that only this keyframe still held
+  bow_ = {};
+  bow_groups_ = {};
+  has_bow_ = false;
 }
 
 void KeyFrame::move_to_world(const Sim3& S_w_new) {

@@ -66,7 +66,11 @@ class KeyFrame {
   const KeyFrameSet& loop_edges() const { return loop_edges_; }
 
   bool bad() const { return bad_; }
-  // Removes the keyframe from the graph (children move to its parent) and from its points.
+  // Removes the keyframe from the graph (children move to its parent) and from its points, and
+  // frees what only a keyframe in the map needs: its features, point slots and bag of words
+  // (size() is 0 after it). What is kept (the object, a few hundred bytes) is what the
+  // trajectory needs of a culled keyframe: its pose relative to its parent, and the parent;
+  // raw pointers in other threads' snapshots stay valid. The caller holds the map mutex.
   // The first keyframe of a map is never removed.
   void set_bad();
   // A removed keyframe's pose relative to its parent when it was removed (ORB-SLAM2's mTcp):
@@ -93,6 +97,7 @@ class KeyFrame {
 
  private:
   void sort_connections();
+  void release_payload();
 
   uint64_t id_;
   size_t frame_index_;

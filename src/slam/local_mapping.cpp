@@ -157,8 +157,11 @@ Mat34 projection_matrix(const Mat33& K, const SE3& T_c_w) { return K * T_c_w.mat
 }  // namespace
 
 void LocalMapping::create_new_points(map::KeyFrame& kf) {
-  // Snapshot under the lock; match and triangulate without it (features are immutable).
+  // Snapshot under the lock; match and triangulate without it (a keyframe's features do not
+  // change until it is culled, which frees them: the snapshot holds them).
   std::vector<map::KeyFrame*> neighbours;
+  std::vector<std::shared_ptr<const feature::FrameFeatures>> features2;
+  std::shared_ptr<const feature::FrameFeatures> features1;
   std::vector<SE3> poses;
   std::vector<double> median_depths;
   std::vector<std::vector<uint8_t>> usable2;
@@ -168,10 +171,12 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
     std::lock_guard lock(map_->mutex());
     neighbours = kf.best_covisibles(static_cast<size_t>(options_.covisible_for_triangulation));
     T1 = kf.T_c_w();
+    features1 = kf.features_ptr();
     usable1.resize(kf.size());
     for (size_t i = 0; i < kf.size(); ++i) usable1[i] = !kf.point(i);
     for (map::KeyFrame* n : neighbours) {
       poses.push_back(n->T_c_w());
+      features2.push_back(n->features_ptr());
       median_depths.push_back(n->median_depth());
       std::vector<uint8_t> u(n->size());
       for (size_t i = 0; i < n->size(); ++i) u[i] = !n->point(i);
@@ -180,7 +185,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
   }
   const Mat33 K = camera_.K();
   const Mat33 Kinv = K.inverse();
-  const feature::FrameFeatures& f1 = kf.features();
+  const feature::FrameFeatures& f1 = *features1;
   const auto& lv = f1.levels;
   const double ratio_factor = 1.5 * lv.scale_factor;
   const Vec3 O1 = T1.inverse().translation();
@@ -193,7 +198,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
     const Vec3 O2 = T2.inverse().translation();
     const double baseline = (O2 - O1).norm();
     if (median_depths[n] <= 0 || baseline / median_depths[n] < 0.01) continue;  // too little baseline
-    const feature::FrameFeatures& f2 = neighbours[n]->features();
+    const feature::FrameFeatures& f2 = *features2[n];
     const auto geo = feature::epipolar_geometry(T1, T2, K);
     feature::EpipolarSearchOptions so;
     so.nn_ratio = options_.triangulation_nn_ratio;

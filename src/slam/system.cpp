@@ -95,7 +95,7 @@ FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index, Ext
   if (r.outcome.state == io::TrackingState::Ok && r.outcome.T_c_w) {
     r.T_w_c = r.outcome.T_c_w->inverse();
     tracked_.push_back({t_ns, r.outcome.reference_keyframe, r.outcome.T_c_r, tracking_->map(),
-                        std::move(r.outcome.matches)});
+                        match_log_.append(r.outcome.matches)});
   }
   r.track_ms = clock.elapsed_ms();
   return r;
@@ -198,10 +198,11 @@ SE3 System::final_pose(const TrackedFrame& f, bool refine) const {
   {
     std::lock_guard lock(now.map->mutex());
     T_c_w = pose_from_reference(*f.reference, SE3(f.T_c_r.quat(), f.T_c_r.translation() * now.scale));
-    if (!refine || f.matches.size() < kMinMatches) return T_c_w;
+    if (!refine || f.matches.count < kMinMatches) return T_c_w;
     const auto& inv_sigma2 = extractor_.levels().inv_sigma2;
-    obs.reserve(f.matches.size());
-    for (const FrameMatch& m : f.matches) {
+    const std::vector<FrameMatch> matches = match_log_.read(f.matches);
+    obs.reserve(matches.size());
+    for (const FrameMatch& m : matches) {
       const auto it = now.map->points().find(m.point_id);
       if (it == now.map->points().end()) continue;  // culled, or fused into another point
       const map::MapPoint& p = *it->second;

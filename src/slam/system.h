@@ -160,7 +160,7 @@ class System {
     map::KeyFramePtr reference;
     SE3 T_c_r;
     std::shared_ptr<const map::Map> map;  // the map it was tracked in (for the matches' points)
-    std::vector<FrameMatch> matches;      // empty unless refine_frame_poses
+    FrameMatchLog::Span matches;          // in match_log_; none unless refine_frame_poses
   };
   // The map a frame's keyframes are in now (the map it was tracked in, or the one that map was
   // merged into) and the factor from the first map's lengths to that one's.
@@ -175,6 +175,7 @@ class System {
   SE3 final_pose(const TrackedFrame& f, bool refine) const;
   void final_bundle_adjustment();
   std::vector<TrackedFrame> tracked_;
+  FrameMatchLog match_log_;  // the tracked frames' matches, on disk
   FinalBaStats final_ba_;
   bool finished_ = false;
 };

@@ -22,19 +22,11 @@
 #include "slam/initializer.h"
 #include "slam/motion_bound.h"
 #include "slam/relocalizer.h"
+#include "slam/frame_match_log.h"
 #include "slam/local_mapping.h"
 #include "slam/options.h"
 
 namespace darkslam::slam {
-
-// A keypoint of a tracked frame and the map point it matched (an inlier of the final pose
-// optimization), kept to refine the frame's pose against the final map (SlamOptions::
-// refine_frame_poses).
-struct FrameMatch {
-  uint32_t point_id;
-  float u, v;  // undistorted keypoint position, px
-  uint8_t level;
-};
 
 struct TrackOutcome {
   io::TrackingState state = io::TrackingState::NotInitialized;

@@ -5,6 +5,7 @@
 
 #include "feature/frame_features.h"
 #include "map/map.h"
+#include "slam/reference_pose.h"
 
 using namespace darkslam;
 using namespace darkslam::map;
@@ -65,6 +66,56 @@ TEST(Map, CovisibilityWeightsAndSpanningTree) {
   // The first keyframe of a map is never removed.
   kfs[0]->set_bad();
   EXPECT_FALSE(kfs[0]->bad());
+}
+
+TEST(Map, ACulledKeyframeFreesItsFeaturesPointsAndWordsButKeepsItsPoseToItsParent) {
+  Map m(0);
+  std::vector<KeyFramePtr> kfs;
+  for (int k = 0; k < 3; ++k) {
+    kfs.push_back(std::make_shared<KeyFrame>(m.next_keyframe_id(), static_cast<size_t>(k), k, random_features(200, k + 7),
+                                             SE3(Quat(Eigen::AngleAxisd(0.1 * k, Vec3::UnitY())), Vec3(-0.1 * k, 0, 0))));
+    kfs.back()->set_bow(place::BowVector::from_contributions({{3, 0.5}}), {{3, {0, 1}}});
+    m.add_keyframe(kfs.back());
+  }
+  for (size_t j = 0; j < 60; ++j) {
+    auto p = std::make_shared<MapPoint>(m.next_point_id(), Vec3(0.01 * j, 0, 2), 0);
+    for (int k = 0; k < 3; ++k) {
+      p->add_observation(kfs[k].get(), j);
+      kfs[k]->set_point(j, p);
+    }
+    m.add_point(p);
+  }
+  // A point the map dropped that only kf1's slot still holds.
+  auto only_kf1 = std::make_shared<MapPoint>(m.next_point_id(), Vec3(0, 0, 3), 1);
+  kfs[1]->set_point(100, only_kf1);
+  const std::weak_ptr<MapPoint> weak_point = only_kf1;
+  only_kf1.reset();
+  for (auto& kf : kfs) kf->update_connections();
+  const std::weak_ptr<const feature::FrameFeatures> weak_features = kfs[1]->features_ptr();
+  const SE3 T_c1_w = kfs[1]->T_c_w();
+  ASSERT_EQ(kfs[1]->parent(), kfs[0].get());
+
+  kfs[1]->set_bad();
+  m.erase_keyframe(kfs[1].get());
+  EXPECT_TRUE(weak_features.expired());
+  EXPECT_TRUE(weak_point.expired());
+  EXPECT_EQ(kfs[1]->size(), 0u);
+  EXPECT_FALSE(kfs[1]->has_bow());
+  // A late reader finds an empty feature set with the same pyramid, not freed memory.
+  EXPECT_TRUE(kfs[1]->features().empty());
+  EXPECT_EQ(kfs[1]->features().levels.n_levels, 8);
+  EXPECT_TRUE(kfs[1]->features().features_in_area(320, 240, 100).empty());
+  // What the trajectory needs is kept: a frame kept relative to kf1 follows kf0 afterwards.
+  const SE3 T_c_c1(Quat(Eigen::AngleAxisd(0.05, Vec3::UnitX())), Vec3(0.02, 0, 0));
+  const SE3 before = T_c_c1 * T_c1_w;
+  const SE3 after = slam::pose_from_reference(*kfs[1], T_c_c1);
+  EXPECT_LT((after.translation() - before.translation()).norm(), 1e-12);
+  EXPECT_LT(after.quat().angularDistance(before.quat()), 1e-12);
+  // The points stay consistent: seen by kf0 and kf2 only.
+  for (const auto& [id, p] : m.points()) {
+    EXPECT_FALSE(p->is_in(kfs[1].get()));
+    EXPECT_EQ(p->n_observations(), 2);
+  }
 }
 
 TEST(MapPoint, RepresentativeDescriptorAndScaleRange) {
