@@ -69,15 +69,28 @@ void BM_LocalBundleAdjustment(benchmark::State& state) {
     state.PauseTiming();
     Problem p = base;
     state.ResumeTiming();
-    const BAResult r = bundle_adjust(p.keyframes, p.points, p.obs, k);
+    BAOptions o;
+    o.solver = state.range(2) ? BaSolver::Schur : BaSolver::Ceres;
+    const BAResult r = bundle_adjust(p.keyframes, p.points, p.obs, k, o);
     benchmark::DoNotOptimize(r.final_rms_px);
+    state.counters["final_rms"] = r.final_rms_px;
+    state.counters["outliers"] = r.n_outliers;
   }
   state.counters["observations"] = static_cast<double>(base.obs.size());
+  state.SetLabel(state.range(2) ? "schur" : "ceres");
 }
 
 }  // namespace
 
-BENCHMARK(BM_LocalBundleAdjustment)->Args({20, 3000})->Args({10, 1500})->Unit(benchmark::kMillisecond);
+// range(2): 0 Ceres, 1 the Schur-complement solver.
+BENCHMARK(BM_LocalBundleAdjustment)
+    ->Args({20, 3000, 0})
+    ->Args({20, 3000, 1})
+    ->Args({10, 1500, 0})
+    ->Args({10, 1500, 1})
+    ->Args({80, 7000, 0})
+    ->Args({80, 7000, 1})
+    ->Unit(benchmark::kMillisecond);
 
 // One reprojection residual with its Jacobians (quaternion, translation, point), as bundle
 // adjustment evaluates it: range(0) 1 = analytic (what BA uses), 0 = Ceres' autodiff of the

@@ -1,5 +1,7 @@
 #include "optimize/bundle_adjuster.h"
 
+#include "optimize/schur_bundle_adjuster.h"
+
 #include <ceres/ceres.h>
 
 #include <cmath>
@@ -32,6 +34,11 @@ double chi2_of(const BAKeyframe& kf, const BAPoint& pt, const BAObservation& ob,
 
 BAResult bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAPoint>& points,
                        const std::vector<BAObservation>& obs, const PinholeIntrinsics& k, const BAOptions& o) {
+  if (o.solver == BaSolver::Schur) {
+    size_t free_poses = 0;
+    for (const auto& kf : keyframes) free_poses += !kf.fixed;
+    if (free_poses <= SchurBaLimits::kMaxPoses) return schur_bundle_adjust(keyframes, points, obs, k, o);
+  }
   BAResult result;
   result.outlier.assign(obs.size(), false);
   if (obs.empty() || keyframes.empty()) return result;

@@ -29,13 +29,19 @@ struct BAObservation {
   double inv_sigma2 = 1.0;
 };
 
+// Ceres (the reference), or the Schur-complement Levenberg-Marquardt of
+// schur_bundle_adjuster.h (the same problem and trust region; a fraction of Ceres' memory and
+// time; Ceres is used beyond its kMaxPoses free poses).
+enum class BaSolver { Ceres, Schur };
+
 struct BAOptions {
   int iterations_first = 5;
   int iterations_second = 10;
   double chi2_threshold = 5.991;
   double huber_delta = 2.447;  // sqrt(5.991)
   bool second_pass = true;
-  int threads = 1;
+  int threads = 1;  // Ceres only
+  BaSolver solver = BaSolver::Ceres;
   // When set and it becomes true (a new keyframe arrived), the solver stops early.
   const std::atomic<bool>* abort = nullptr;
 };

@@ -34,8 +34,9 @@ GlobalBaProblem global_ba_snapshot(const map::Map& map) {
 }
 
 bool global_ba_solve(GlobalBaProblem& pb, const optimize::PinholeIntrinsics& intrinsics, int iterations,
-                     const std::atomic<bool>* abort) {
+                     const std::atomic<bool>* abort, optimize::BaSolver solver) {
   optimize::BAOptions o;
+  o.solver = solver;
   o.iterations_first = iterations;  // ORB-SLAM2: 10 iterations, robust kernel, no second pass
   o.second_pass = false;
   o.abort = abort;

@@ -35,7 +35,7 @@ struct GlobalBaMergeStats {
 GlobalBaProblem global_ba_snapshot(const map::Map& map);
 // True when it ran to the end (not aborted).
 bool global_ba_solve(GlobalBaProblem& problem, const optimize::PinholeIntrinsics& intrinsics, int iterations,
-                     const std::atomic<bool>* abort);
+                     const std::atomic<bool>* abort, optimize::BaSolver solver = optimize::BaSolver::Ceres);
 // The caller holds the map mutex (and has paused local mapping).
 GlobalBaMergeStats global_ba_merge(map::Map& map, const GlobalBaProblem& problem);
 

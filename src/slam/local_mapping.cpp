@@ -345,6 +345,7 @@ void LocalMapping::local_bundle_adjustment(map::KeyFrame& kf) {
   if (ba_obs.empty()) return;
   optimize::BAOptions bo;
   bo.iterations_first = options_.local_ba_iterations;
+  bo.solver = options_.ba_solver;
   bo.abort = &abort_ba_;
   const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
   const optimize::BAResult r = optimize::bundle_adjust(ba_kfs, ba_pts, ba_obs, intr, bo);

@@ -341,7 +341,7 @@ void LoopClosing::run_global_ba(const std::shared_ptr<map::Map>& map) {
     problem = global_ba_snapshot(*map);
   }
   const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
-  if (!global_ba_solve(problem, intr, options_.global_ba_iterations, &abort_gba_)) {
+  if (!global_ba_solve(problem, intr, options_.global_ba_iterations, &abort_gba_, options_.ba_solver)) {
     spdlog::info("global bundle adjustment aborted (a new loop) after {:.0f} ms", clock.elapsed_ms());
     std::lock_guard slock(stats_mutex_);
     ++stats_.global_ba_aborted;

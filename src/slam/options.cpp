@@ -66,6 +66,9 @@ SlamOptions SlamOptions::from(const io::Settings& s) {
   if (o.global_ba_iterations < 0) bad("DarkSLAM.loopClosing.globalBAIterations must be at least 0");
   o.loop_max_rotation_share = s.number_or("DarkSLAM.loopClosing.maxRotationShare", o.loop_max_rotation_share);
   if (!(o.loop_max_rotation_share >= 0)) bad("DarkSLAM.loopClosing.maxRotationShare must be at least 0 (0: no check)");
+  const std::string solver = s.string("DarkSLAM.ba.solver").value_or("ceres");
+  if (solver != "ceres" && solver != "schur") bad(fmt::format("DarkSLAM.ba.solver must be ceres or schur, got '{}'", solver).c_str());
+  o.ba_solver = solver == "schur" ? optimize::BaSolver::Schur : optimize::BaSolver::Ceres;
   o.final_ba_iterations = s.integer_or("DarkSLAM.finalBundleAdjustment", o.final_ba_iterations);
   if (o.final_ba_iterations < 0) bad("DarkSLAM.finalBundleAdjustment must be at least 0 (iterations; 0: none)");
   const int refine = s.integer_or("DarkSLAM.refineFramePoses", o.refine_frame_poses ? 1 : 0);
@@ -84,7 +87,7 @@ std::string SlamOptions::describe() const {
   return fmt::format(
       "{}\ninit: {}x features, frames with more than {} keypoints, matches for 5% of the reference's keypoints within [{}, {}] on {}, {} RANSAC iterations, {} deg of parallax for {} good points, up to {} map points after BA, window {} px, ref frame kept {} frames\n"
       "tracking: min inliers {} ({} before the local map), keyframe ref ratio {}, {} Hz, {}; lost: {}{}, a new map after {} s of usable frames; mapping: BA {} iterations, {} covisibles, min parallax {} deg, {}; seed {}\n"
-      "vocabulary: {}; loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}",
+      "vocabulary: {}; loop closing: {}, global BA {} iterations; final global BA: {}; final frame poses: {}; BA solver: {}",
       extractor.describe(), init_features_factor, init_min_keypoints, two_view.min_triangulated, two_view.min_matches,
       init_match_levels == 1 ? std::string("the finest level")
       : init_match_levels == 0
@@ -116,7 +119,8 @@ std::string SlamOptions::describe() const {
       global_ba_iterations,
       final_ba_iterations > 0 ? fmt::format("{} iterations", final_ba_iterations) : std::string("off"),
       refine_frame_poses ? fmt::format("refined against the final map (up to {} matches per frame)", refine_max_observations)
-                         : "recomposed from reference keyframes");
+                         : "recomposed from reference keyframes",
+      ba_solver == optimize::BaSolver::Schur ? "schur" : "ceres");
 }
 
 }  // namespace darkslam::slam

@@ -8,6 +8,7 @@
 #include "feature/orb_extractor.h"
 #include "geometry/two_view.h"
 #include "io/settings.h"
+#include "optimize/bundle_adjuster.h"
 
 namespace darkslam::slam {
 
@@ -86,6 +87,10 @@ struct SlamOptions {
   // closing's global BA runs when the loop closes; the keyframes and points added after it only
   // ever see local BAs. Not in localize-only runs (the loaded map stays as it is).
   int final_ba_iterations = 20;
+  // The solver of every bundle adjustment (initial, local, loop closing's global, final):
+  // DarkSLAM.ba.solver: ceres (the reference) or schur (optimize/schur_bundle_adjuster.h: the
+  // same problem with a fraction of the memory).
+  optimize::BaSolver ba_solver = optimize::BaSolver::Ceres;
   // Final per-frame trajectory (DarkSLAM.refineFramePoses: 0|1): each tracked frame's pose,
   // recomposed from its reference keyframe, is refined once more at the end against the final
   // positions of the map points it matched (motion-only BA). Keeps up to

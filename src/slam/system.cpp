@@ -129,7 +129,7 @@ void System::final_bundle_adjustment() {
     if (problem.keyframes.size() < 3) continue;
     spdlog::info("final global bundle adjustment of map {}: {} keyframes, {} points, up to {} iterations", m->id(),
                  problem.keyframes.size(), problem.points.size(), options_.final_ba_iterations);
-    global_ba_solve(problem, intrinsics, options_.final_ba_iterations, nullptr);
+    global_ba_solve(problem, intrinsics, options_.final_ba_iterations, nullptr, options_.ba_solver);
     global_ba_merge(*m, problem);
     ++final_ba_.maps;
     final_ba_.keyframes += problem.keyframes.size();

@@ -353,6 +353,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   optimize::BAOptions bo;
   bo.iterations_first = 20;
   bo.second_pass = false;
+  bo.solver = options_.ba_solver;
   const auto ba = optimize::bundle_adjust(kfs, pts, obs, intrinsics(camera_), bo);
   spdlog::debug("initial BA: {} points, rms {:.2f} -> {:.2f} (whitened px), {} outlier observations", points.size(),
                 ba.initial_rms_px, ba.final_rms_px, ba.n_outliers);

@@ -311,6 +311,7 @@ TEST(RunCli, BadInputIsAClearError) {
        {std::tuple{"DarkSLAM.mapping.epipolarRatio", "1.5", "DarkSLAM.mapping.epipolarRatio must be within (0, 1]"},
         std::tuple{"DarkSLAM.tracking.wideRadius", "-3", "DarkSLAM.tracking.wideRadius must be within [0, 500] px"},
         std::tuple{"DarkSLAM.init.matchLevels", "-1", "DarkSLAM.init.matchLevels must be at least 0"},
+        std::tuple{"DarkSLAM.ba.solver", "g2o", "DarkSLAM.ba.solver must be ceres or schur, got 'g2o'"},
         std::tuple{"DarkSLAM.loopClosing.maxRotationShare", "-0.5",
                    "DarkSLAM.loopClosing.maxRotationShare must be at least 0 (0: no check)"}}) {
     test::write_file(dir / "value.yaml",

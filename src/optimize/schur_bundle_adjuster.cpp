@@ -1,0 +1,385 @@
+#include "optimize/schur_bundle_adjuster.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace darkslam::optimize {
+namespace {
+
+using Mat26 = Eigen::Matrix<double, 2, 6>;
+using Mat23 = Eigen::Matrix<double, 2, 3>;
+using Mat63 = Eigen::Matrix<double, 6, 3>;
+using Mat66 = Eigen::Matrix<double, 6, 6>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+// Ceres' trust-region and stopping constants (Solver::Options defaults).
+constexpr double kInitialRadius = 1e4, kMaxRadius = 1e16, kMinRadius = 1e-32;
+constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
+constexpr double kMinRelativeDecrease = 1e-3, kFunctionTolerance = 1e-6, kParameterTolerance = 1e-8;
+
+struct Pose {
+  Quat q;  // c <- w, unit
+  Vec3 t;
+};
+
+// Ceres' EigenQuaternionManifold::Plus: [cos|d|, sin|d| d/|d|] * q (a rotation by 2|d|).
+Quat quat_plus(const Quat& q, const Vec3& d) {
+  const double n = d.norm();
+  if (n == 0) return q;
+  const double s = std::sin(n) / n;
+  return Quat(std::cos(n), s * d.x(), s * d.y(), s * d.z()) * q;
+}
+
+Mat33 skew(const Vec3& v) {
+  Mat33 m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+// The whitened reprojection residual (ReprojectionError's expression) and, when asked, its
+// Jacobians in the manifold's tangent space: pose (d rotation as Ceres' delta, d t), point.
+struct Residual {
+  Vec2 r;
+  Mat26 J_pose;
+  Mat23 J_point;
+};
+
+bool residual(const Pose& pose, const Vec3& p_w, const BAObservation& ob, const PinholeIntrinsics& k, bool jacobians,
+              Residual& out) {
+  const Mat33 R = pose.q.toRotationMatrix();
+  const Vec3 Rp = R * p_w;
+  const Vec3 pc = Rp + pose.t;
+  if (!(std::abs(pc.z()) > 1e-12)) return false;
+  const double inv_z = 1.0 / pc.z(), inv_sigma = std::sqrt(ob.inv_sigma2);
+  out.r = Vec2((k.fx * pc.x() * inv_z + k.cx - ob.px.x()) * inv_sigma, (k.fy * pc.y() * inv_z + k.cy - ob.px.y()) * inv_sigma);
+  if (!jacobians) return std::isfinite(out.r.x()) && std::isfinite(out.r.y());
+  const double su = inv_sigma * k.fx * inv_z, sv = inv_sigma * k.fy * inv_z;
+  Mat23 A;
+  A << su, 0, -su * pc.x() * inv_z, 0, sv, -sv * pc.y() * inv_z;
+  out.J_pose.leftCols<3>() = A * (-2.0 * skew(Rp));  // d(Exp(2d) R p)/dd at 0
+  out.J_pose.rightCols<3>() = A;
+  out.J_point = A * R;
+  return std::isfinite(out.r.x()) && std::isfinite(out.r.y());
+}
+
+// The inverse of a point's 3x3 block, or its pseudo-inverse when the point is not fixed in all
+// directions (one observation left after the outliers, rays nearly parallel): its step then
+// stays in the directions the observations fix, as Ceres' Schur eliminator does.
+Mat33 psd_inverse(const Mat33& m) {
+  const Eigen::SelfAdjointEigenSolver<Mat33> es(m);
+  const Vec3& e = es.eigenvalues();
+  const double tol = std::numeric_limits<double>::epsilon() * 3 * std::max(e.cwiseAbs().maxCoeff(), 1e-300);
+  Vec3 inv;
+  for (int c = 0; c < 3; ++c) inv[c] = e[c] > tol ? 1.0 / e[c] : 0.0;
+  return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
+
+// Ceres' HuberLoss(a) on s = |r|^2: rho(s) and the weight rho'(s) its corrector applies.
+void huber(double s, double a, bool robust, double& rho, double& weight) {
+  if (!robust || s <= a * a) {
+    rho = s, weight = 1.0;
+    return;
+  }
+  const double root = std::sqrt(s);
+  rho = 2 * a * root - a * a;
+  weight = a / root;
+}
+
+class Solver {
+ public:
+  Solver(std::vector<BAKeyframe>& kfs, std::vector<BAPoint>& pts, const std::vector<BAObservation>& obs,
+         const std::vector<bool>& outlier, const PinholeIntrinsics& k, bool robust, double huber_delta)
+      : kfs_(kfs), pts_(pts), obs_(obs), k_(k), robust_(robust), a_(huber_delta) {
+    pose_var_.assign(kfs.size(), -1);
+    point_var_.assign(pts.size(), -1);
+    for (size_t i = 0; i < obs.size(); ++i) {
+      if (outlier[i]) continue;
+      active_.push_back(i);
+      const auto& ob = obs[i];
+      if (!kfs[ob.keyframe].fixed && pose_var_[ob.keyframe] < 0) pose_var_[ob.keyframe] = n_poses_++;
+      if (point_var_[ob.point] < 0) point_var_[ob.point] = n_points_++;
+    }
+    if (n_poses_ > static_cast<int>(SchurBaLimits::kMaxPoses))
+      throw std::invalid_argument("schur_bundle_adjust: too many free poses for the dense reduced system");
+    poses_.resize(kfs.size());
+    for (size_t i = 0; i < kfs.size(); ++i) poses_[i] = {kfs[i].T_c_w.quat(), kfs[i].T_c_w.translation()};
+    point_obs_start_.assign(static_cast<size_t>(n_points_) + 1, 0);
+    for (size_t a : active_) ++point_obs_start_[static_cast<size_t>(point_var_[obs[a].point]) + 1];
+    for (size_t j = 0; j < static_cast<size_t>(n_points_); ++j) point_obs_start_[j + 1] += point_obs_start_[j];
+    point_obs_.resize(active_.size());
+    std::vector<size_t> fill(point_obs_start_.begin(), point_obs_start_.end() - 1);
+    for (size_t n = 0; n < active_.size(); ++n) point_obs_[fill[static_cast<size_t>(point_var_[obs[active_[n]].point])]++] = n;
+    W_.resize(active_.size());
+  }
+
+  void run(int max_iterations, const std::atomic<bool>* abort) {
+    if (active_.empty()) return;
+    double cost = 0;
+    if (!linearize(cost)) return;
+    double radius = kInitialRadius, decrease_factor = 2.0;
+    bool first = true;
+    for (int it = 0; it < max_iterations; ++it) {
+      if (abort && abort->load()) return;
+      if (first) compute_scaling(), first = false;
+      const double lambda = 1.0 / radius;
+      std::vector<Vec6> dp;
+      std::vector<Vec3> dl;
+      double model_decrease = 0;
+      bool ok = solve(lambda, dp, dl, model_decrease);
+      if (ok) {
+        double step2 = 0, x2 = 0;
+        for (const auto& d : dp) step2 += d.squaredNorm();
+        for (const auto& d : dl) step2 += d.squaredNorm();
+        for (size_t i = 0; i < kfs_.size(); ++i)
+          if (pose_var_[i] >= 0) x2 += poses_[i].q.coeffs().squaredNorm() + poses_[i].t.squaredNorm();
+        for (size_t j = 0; j < pts_.size(); ++j)
+          if (point_var_[j] >= 0) x2 += pts_[j].p_w.squaredNorm();
+        if (std::sqrt(step2) <= kParameterTolerance * (std::sqrt(x2) + kParameterTolerance)) return;
+      }
+      const std::vector<Pose> old_poses = ok ? poses_ : std::vector<Pose>{};
+      std::vector<Vec3> old_points;
+      double new_cost = 0;
+      if (ok && model_decrease > 0) {
+        old_points.reserve(static_cast<size_t>(n_points_));
+        for (size_t j = 0; j < pts_.size(); ++j)
+          if (point_var_[j] >= 0) old_points.push_back(pts_[j].p_w);
+        apply(dp, dl);
+        ok = evaluate(new_cost);
+      } else {
+        ok = false;
+      }
+      const double quality = ok ? (cost - new_cost) / model_decrease : -1.0;
+      if (ok && quality > kMinRelativeDecrease) {
+        const double change = cost - new_cost;
+        radius = std::min(kMaxRadius, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * quality - 1.0, 3)));
+        decrease_factor = 2.0;
+        if (change <= kFunctionTolerance * cost) return;
+        if (!linearize(cost)) return;
+      } else {
+        if (!old_points.empty() || !old_poses.empty()) restore(old_poses, old_points);
+        radius /= decrease_factor;
+        decrease_factor *= 2.0;
+        if (radius < kMinRadius) return;
+      }
+    }
+  }
+
+  void write_back() {
+    for (size_t i = 0; i < kfs_.size(); ++i)
+      if (pose_var_[i] >= 0) kfs_[i].T_c_w = SE3(poses_[i].q, poses_[i].t);
+  }
+
+ private:
+  // Cost at the current values; false when a residual cannot be evaluated.
+  bool evaluate(double& cost) const {
+    cost = 0;
+    Residual res;
+    for (size_t a : active_) {
+      const auto& ob = obs_[a];
+      if (!residual(poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, false, res)) return false;
+      double rho, w;
+      huber(res.r.squaredNorm(), a_, robust_, rho, w);
+      cost += 0.5 * rho;
+    }
+    return true;
+  }
+
+  // Cost, gradient and the Gauss-Newton blocks (weighted as Ceres' corrector does for Huber).
+  bool linearize(double& cost) {
+    cost = 0;
+    U_.assign(static_cast<size_t>(n_poses_), Mat66::Zero());
+    gp_.assign(static_cast<size_t>(n_poses_), Vec6::Zero());
+    V_.assign(static_cast<size_t>(n_points_), Mat33::Zero());
+    gl_.assign(static_cast<size_t>(n_points_), Vec3::Zero());
+    Residual res;
+    for (size_t n = 0; n < active_.size(); ++n) {
+      const auto& ob = obs_[active_[n]];
+      if (!residual(poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, true, res)) return false;
+      double rho, w;
+      huber(res.r.squaredNorm(), a_, robust_, rho, w);
+      cost += 0.5 * rho;
+      const size_t j = static_cast<size_t>(point_var_[ob.point]);
+      V_[j].noalias() += w * res.J_point.transpose() * res.J_point;
+      gl_[j].noalias() += w * res.J_point.transpose() * res.r;
+      const int i = pose_var_[ob.keyframe];
+      if (i < 0) continue;
+      U_[static_cast<size_t>(i)].noalias() += w * res.J_pose.transpose() * res.J_pose;
+      gp_[static_cast<size_t>(i)].noalias() += w * res.J_pose.transpose() * res.r;
+      W_[n].noalias() = w * res.J_pose.transpose() * res.J_point;
+    }
+    return true;
+  }
+
+  // Ceres' Jacobi scaling (from the first linearization) and its LM diagonal: the diagonal of
+  // J^T J in scaled columns, clamped, expressed back in the unscaled variables.
+  void compute_scaling() {
+    pose_scale_.assign(static_cast<size_t>(n_poses_), Vec6::Zero());
+    point_scale_.assign(static_cast<size_t>(n_points_), Vec3::Zero());
+    for (size_t i = 0; i < U_.size(); ++i)
+      for (int c = 0; c < 6; ++c) pose_scale_[i][c] = 1.0 / (1.0 + std::sqrt(U_[i](c, c)));
+    for (size_t j = 0; j < V_.size(); ++j)
+      for (int c = 0; c < 3; ++c) point_scale_[j][c] = 1.0 / (1.0 + std::sqrt(V_[j](c, c)));
+  }
+  static double lm_diagonal(double h, double scale) {
+    return std::clamp(h * scale * scale, kMinDiagonal, kMaxDiagonal) / (scale * scale);
+  }
+
+  // (H + lambda D) [dp; dl] = -g through the Schur complement of the points.
+  bool solve(double lambda, std::vector<Vec6>& dp, std::vector<Vec3>& dl, double& model_decrease) {
+    const Eigen::Index n = 6 * n_poses_;
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd rhs(n);
+    std::vector<Vec6> Dp(static_cast<size_t>(n_poses_));
+    for (size_t i = 0; i < U_.size(); ++i) {
+      Mat66 Ui = U_[i];
+      for (int c = 0; c < 6; ++c) Dp[i][c] = lm_diagonal(U_[i](c, c), pose_scale_[i][c]), Ui(c, c) += lambda * Dp[i][c];
+      S.block<6, 6>(6 * static_cast<Eigen::Index>(i), 6 * static_cast<Eigen::Index>(i)) = Ui;
+      rhs.segment<6>(6 * static_cast<Eigen::Index>(i)) = -gp_[i];
+    }
+    std::vector<Mat33> Vinv(static_cast<size_t>(n_points_));
+    std::vector<Vec3> Dl(static_cast<size_t>(n_points_));
+    std::vector<Mat63> Y;
+    for (size_t j = 0; j < static_cast<size_t>(n_points_); ++j) {
+      Mat33 Vj = V_[j];
+      for (int c = 0; c < 3; ++c) Dl[j][c] = lm_diagonal(V_[j](c, c), point_scale_[j][c]), Vj(c, c) += lambda * Dl[j][c];
+      Vinv[j] = psd_inverse(Vj);
+      const size_t b = point_obs_start_[j], e = point_obs_start_[j + 1];
+      Y.clear();
+      for (size_t u = b; u < e; ++u) {
+        const size_t na = point_obs_[u];
+        const int ia = pose_var_[obs_[active_[na]].keyframe];
+        Y.push_back(ia < 0 ? Mat63::Zero() : Mat63(W_[na] * Vinv[j]));
+        if (ia < 0) continue;
+        rhs.segment<6>(6 * ia).noalias() += Y.back() * gl_[j];
+      }
+      for (size_t u = b; u < e; ++u) {
+        const int ia = pose_var_[obs_[active_[point_obs_[u]]].keyframe];
+        if (ia < 0) continue;
+        for (size_t v = b; v < e; ++v) {
+          const size_t nb = point_obs_[v];
+          const int ib = pose_var_[obs_[active_[nb]].keyframe];
+          if (ib < 0 || ib < ia) continue;
+          S.block<6, 6>(6 * ia, 6 * ib).noalias() -= Y[u - b] * W_[nb].transpose();
+        }
+      }
+    }
+    Eigen::VectorXd x(n);
+    if (n > 0) {
+      const Eigen::LLT<Eigen::MatrixXd, Eigen::Upper> llt(S);  // the upper blocks were filled
+      if (llt.info() != Eigen::Success) return false;
+      x = llt.solve(rhs);
+      if (!x.allFinite()) return false;
+    }
+    dp.assign(static_cast<size_t>(n_poses_), Vec6::Zero());
+    for (size_t i = 0; i < dp.size(); ++i) dp[i] = x.segment<6>(6 * static_cast<Eigen::Index>(i));
+    dl.assign(static_cast<size_t>(n_points_), Vec3::Zero());
+    for (size_t j = 0; j < dl.size(); ++j) {
+      Vec3 r = -gl_[j];
+      for (size_t u = point_obs_start_[j]; u < point_obs_start_[j + 1]; ++u) {
+        const size_t na = point_obs_[u];
+        const int ia = pose_var_[obs_[active_[na]].keyframe];
+        if (ia >= 0) r.noalias() -= W_[na].transpose() * dp[static_cast<size_t>(ia)];
+      }
+      dl[j] = Vinv[j] * r;
+      if (!dl[j].allFinite()) return false;
+    }
+    // Model decrease -(g.d + d.H.d / 2) = (-g.d + lambda d.D.d) / 2 for the solved step.
+    double gd = 0, dDd = 0;
+    for (size_t i = 0; i < dp.size(); ++i) gd += gp_[i].dot(dp[i]), dDd += (Dp[i].array() * dp[i].array().square()).sum();
+    for (size_t j = 0; j < dl.size(); ++j) gd += gl_[j].dot(dl[j]), dDd += (Dl[j].array() * dl[j].array().square()).sum();
+    model_decrease = 0.5 * (-gd + lambda * dDd);
+    return true;
+  }
+
+  void apply(const std::vector<Vec6>& dp, const std::vector<Vec3>& dl) {
+    for (size_t i = 0; i < kfs_.size(); ++i) {
+      const int v = pose_var_[i];
+      if (v < 0) continue;
+      poses_[i].q = quat_plus(poses_[i].q, dp[static_cast<size_t>(v)].head<3>());
+      poses_[i].t += dp[static_cast<size_t>(v)].tail<3>();
+    }
+    for (size_t j = 0; j < pts_.size(); ++j)
+      if (point_var_[j] >= 0) pts_[j].p_w += dl[static_cast<size_t>(point_var_[j])];
+  }
+
+  void restore(const std::vector<Pose>& poses, const std::vector<Vec3>& points) {
+    if (!poses.empty()) poses_ = poses;
+    if (points.empty()) return;
+    size_t n = 0;
+    for (size_t j = 0; j < pts_.size(); ++j)
+      if (point_var_[j] >= 0) pts_[j].p_w = points[n++];
+  }
+
+  std::vector<BAKeyframe>& kfs_;
+  std::vector<BAPoint>& pts_;
+  const std::vector<BAObservation>& obs_;
+  PinholeIntrinsics k_;
+  bool robust_;
+  double a_;
+  std::vector<size_t> active_;      // observation indices in the problem
+  std::vector<int> pose_var_, point_var_;
+  int n_poses_ = 0, n_points_ = 0;
+  std::vector<Pose> poses_;         // every keyframe's, the fixed ones too
+  std::vector<size_t> point_obs_start_, point_obs_;  // CSR: point -> positions in active_
+  std::vector<Mat66> U_;
+  std::vector<Vec6> gp_, pose_scale_;
+  std::vector<Mat33> V_;
+  std::vector<Vec3> gl_, point_scale_;
+  std::vector<Mat63> W_;            // per active observation (free pose): w J_pose^T J_point
+};
+
+double chi2(const BAKeyframe& kf, const BAPoint& pt, const BAObservation& ob, const PinholeIntrinsics& k, bool& behind) {
+  const Vec3 p_c = kf.T_c_w * pt.p_w;
+  behind = p_c.z() <= 0;
+  if (behind) return 1e12;
+  const Vec2 uv(k.fx * p_c.x() / p_c.z() + k.cx, k.fy * p_c.y() / p_c.z() + k.cy);
+  return (uv - ob.px).squaredNorm() * ob.inv_sigma2;
+}
+
+}  // namespace
+
+BAResult schur_bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAPoint>& points,
+                             const std::vector<BAObservation>& obs, const PinholeIntrinsics& k, const BAOptions& o) {
+  BAResult result;
+  result.outlier.assign(obs.size(), false);
+  if (obs.empty() || keyframes.empty()) return result;
+  auto rms = [&] {
+    double sum = 0;
+    int n = 0;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      if (result.outlier[i]) continue;
+      bool behind;
+      const double c = chi2(keyframes[obs[i].keyframe], points[obs[i].point], obs[i], k, behind);
+      if (behind) continue;
+      sum += c, ++n;
+    }
+    return n ? std::sqrt(sum / n) : 0.0;
+  };
+  result.initial_rms_px = rms();
+  const int passes = o.second_pass ? 2 : 1;
+  for (int pass = 0; pass < passes; ++pass) {
+    Solver solver(keyframes, points, obs, result.outlier, k, pass == 0, o.huber_delta);
+    solver.run(pass == 0 ? o.iterations_first : o.iterations_second, o.abort);
+    solver.write_back();
+    if (o.abort && o.abort->load()) {
+      result.aborted = true;
+      break;
+    }
+    for (size_t i = 0; i < obs.size(); ++i) {
+      bool behind;
+      const double c = chi2(keyframes[obs[i].keyframe], points[obs[i].point], obs[i], k, behind);
+      result.outlier[i] = behind || c > o.chi2_threshold;
+    }
+  }
+  result.n_outliers = 0;
+  for (bool out : result.outlier) result.n_outliers += out;
+  result.final_rms_px = rms();
+  return result;
+}
+
+}  // namespace darkslam::optimize
