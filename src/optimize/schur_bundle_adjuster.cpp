@@ -153,12 +153,16 @@ class Solver {
       } else {
         ok = false;
       }
+      // Ceres' function tolerance: a candidate that changes the cost by at most this share ends
+      // the solve, and is not taken.
+      if (ok && std::abs(cost - new_cost) <= kFunctionTolerance * cost) {
+        restore(old_poses, old_points);
+        return;
+      }
       const double quality = ok ? (cost - new_cost) / model_decrease : -1.0;
       if (ok && quality > kMinRelativeDecrease) {
-        const double change = cost - new_cost;
         radius = std::min(kMaxRadius, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * quality - 1.0, 3)));
         decrease_factor = 2.0;
-        if (change <= kFunctionTolerance * cost) return;
         if (!linearize(cost)) return;
       } else {
         if (!old_points.empty() || !old_poses.empty()) restore(old_poses, old_points);

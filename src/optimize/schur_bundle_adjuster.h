@@ -1,8 +1,9 @@
 // Bundle adjustment without Ceres: Levenberg-Marquardt on the Schur complement of the points
 // (the reduced camera system, dense), with the residual, Huber loss, quaternion update, Jacobi
-// scaling, trust region and stopping rules of the Ceres problem in bundle_adjuster.cpp. On real
-// local BAs it ends at Ceres' cost and outliers (docs/benchmarks.md, "Bundle adjustment without
-// Ceres"); points whose depth the views barely fix end elsewhere along their rays. Its working
+// scaling, trust region and stopping rules of the Ceres problem in bundle_adjuster.cpp (Ceres'
+// function tolerance included: iterating past it moves the points whose depth the views barely
+// fix along their rays, which tracking then pays for). On real local BAs it ends at Ceres' cost
+// and outliers (docs/benchmarks.md, "Bundle adjustment without Ceres"). Its working
 // set is a few hundred bytes per observation (the Jacobian blocks and their products) where
 // Ceres' problem takes about 1 KB, with no allocation per residual, and it is 4-5x faster. For
 // problems of at most kMaxPoses free poses (the dense reduced system). Not the default

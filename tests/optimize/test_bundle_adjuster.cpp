@@ -83,9 +83,9 @@ void local_window(BaSolver solver) {
 TEST(BundleAdjuster, LocalWindowConvergesWithOutliers) { local_window(BaSolver::Ceres); }
 TEST(BundleAdjuster, SchurSolverLocalWindowConvergesWithOutliers) { local_window(BaSolver::Schur); }
 
-// The Schur-complement solver solves Ceres' problem with the same residual, loss, trust region
-// and iteration limits: the same outliers and cost, and poses and points far closer to Ceres'
-// than to the truth (0.01 m; measured: 2e-5 m, 5e-6 rad, points 2e-4 m apart).
+// The Schur-complement solver solves Ceres' problem with the same residual, loss, trust region,
+// iteration limits and stopping rules: the same outliers and cost, and poses and points far
+// closer to Ceres' than to the truth (0.01 m).
 TEST(BundleAdjuster, SchurSolverMatchesCeres) {
   Window a = make_window(), b = make_window();
   BAOptions oa, ob;
