@@ -21,8 +21,10 @@ class AbortCallback : public ceres::IterationCallback {
   const std::atomic<bool>* flag_;
 };
 
-double chi2_of(const BAKeyframe& kf, const BAPoint& pt, const BAObservation& ob, const PinholeIntrinsics& k,
-               bool& behind) {
+}  // namespace
+
+double reprojection_chi2(const BAKeyframe& kf, const BAPoint& pt, const BAObservation& ob, const PinholeIntrinsics& k,
+                         bool& behind) {
   const Vec3 p_c = kf.T_c_w * pt.p_w;
   behind = p_c.z() <= 0;
   if (behind) return 1e12;
@@ -30,7 +32,19 @@ double chi2_of(const BAKeyframe& kf, const BAPoint& pt, const BAObservation& ob,
   return (uv - ob.px).squaredNorm() * ob.inv_sigma2;
 }
 
-}  // namespace
+double inlier_rms_px(const std::vector<BAKeyframe>& keyframes, const std::vector<BAPoint>& points,
+                     const std::vector<BAObservation>& obs, const std::vector<bool>& outlier, const PinholeIntrinsics& k) {
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < obs.size(); ++i) {
+    if (outlier[i]) continue;
+    bool behind;
+    const double c = reprojection_chi2(keyframes[obs[i].keyframe], points[obs[i].point], obs[i], k, behind);
+    if (behind) continue;
+    sum += c, ++n;
+  }
+  return n ? std::sqrt(sum / n) : 0.0;
+}
 
 BAResult bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAPoint>& points,
                        const std::vector<BAObservation>& obs, const PinholeIntrinsics& k, const BAOptions& o) {
@@ -58,18 +72,7 @@ BAResult bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAPoint>&
       keyframes[i].T_c_w = SE3(Quat(q[i][3], q[i][0], q[i][1], q[i][2]), Vec3(t[i][0], t[i][1], t[i][2]));
     }
   };
-  auto rms = [&] {
-    double sum = 0;
-    int n = 0;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      if (result.outlier[i]) continue;
-      bool behind;
-      const double c = chi2_of(keyframes[obs[i].keyframe], points[obs[i].point], obs[i], k, behind);
-      if (behind) continue;
-      sum += c, ++n;
-    }
-    return n ? std::sqrt(sum / n) : 0.0;
-  };
+  auto rms = [&] { return inlier_rms_px(keyframes, points, obs, result.outlier, k); };
   result.initial_rms_px = rms();
 
   AbortCallback callback(o.abort);
@@ -119,7 +122,7 @@ BAResult bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAPoint>&
                                    q[obs[i].keyframe][2]),
                               Vec3(t[obs[i].keyframe][0], t[obs[i].keyframe][1], t[obs[i].keyframe][2])),
                           false};
-      const double c = chi2_of(kf, points[obs[i].point], obs[i], k, behind);
+      const double c = reprojection_chi2(kf, points[obs[i].point], obs[i], k, behind);
       result.outlier[i] = behind || c > o.chi2_threshold;
     }
   }

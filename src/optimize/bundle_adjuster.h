@@ -54,6 +54,15 @@ struct BAResult {
   bool aborted = false;
 };
 
+// Whitened squared reprojection error of an observation (a chi-square value, 2 dof); behind the
+// camera: 1e12 and behind = true. Both solvers classify outliers with it.
+double reprojection_chi2(const BAKeyframe& kf, const BAPoint& pt, const BAObservation& ob, const PinholeIntrinsics& k,
+                         bool& behind);
+// RMS of the whitened residual over the observations neither flagged nor behind the camera.
+double inlier_rms_px(const std::vector<BAKeyframe>& keyframes, const std::vector<BAPoint>& points,
+                     const std::vector<BAObservation>& observations, const std::vector<bool>& outlier,
+                     const PinholeIntrinsics& k);
+
 // Refines the non-fixed poses and all points in place.
 BAResult bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAPoint>& points,
                        const std::vector<BAObservation>& observations, const PinholeIntrinsics& intrinsics,

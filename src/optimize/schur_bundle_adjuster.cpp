@@ -337,14 +337,6 @@ class Solver {
   std::vector<Mat63> W_;            // per active observation (free pose): w J_pose^T J_point
 };
 
-double chi2(const BAKeyframe& kf, const BAPoint& pt, const BAObservation& ob, const PinholeIntrinsics& k, bool& behind) {
-  const Vec3 p_c = kf.T_c_w * pt.p_w;
-  behind = p_c.z() <= 0;
-  if (behind) return 1e12;
-  const Vec2 uv(k.fx * p_c.x() / p_c.z() + k.cx, k.fy * p_c.y() / p_c.z() + k.cy);
-  return (uv - ob.px).squaredNorm() * ob.inv_sigma2;
-}
-
 }  // namespace
 
 BAResult schur_bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAPoint>& points,
@@ -352,18 +344,7 @@ BAResult schur_bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAP
   BAResult result;
   result.outlier.assign(obs.size(), false);
   if (obs.empty() || keyframes.empty()) return result;
-  auto rms = [&] {
-    double sum = 0;
-    int n = 0;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      if (result.outlier[i]) continue;
-      bool behind;
-      const double c = chi2(keyframes[obs[i].keyframe], points[obs[i].point], obs[i], k, behind);
-      if (behind) continue;
-      sum += c, ++n;
-    }
-    return n ? std::sqrt(sum / n) : 0.0;
-  };
+  auto rms = [&] { return inlier_rms_px(keyframes, points, obs, result.outlier, k); };
   result.initial_rms_px = rms();
   const int passes = o.second_pass ? 2 : 1;
   for (int pass = 0; pass < passes; ++pass) {
@@ -376,7 +357,7 @@ BAResult schur_bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAP
     }
     for (size_t i = 0; i < obs.size(); ++i) {
       bool behind;
-      const double c = chi2(keyframes[obs[i].keyframe], points[obs[i].point], obs[i], k, behind);
+      const double c = reprojection_chi2(keyframes[obs[i].keyframe], points[obs[i].point], obs[i], k, behind);
       result.outlier[i] = behind || c > o.chi2_threshold;
     }
   }
