@@ -2,6 +2,7 @@
 // YAML), then every value the system reads from them: the camera, the extractor and the SLAM
 // options, validated.
 #include "fuzz_input.h"
+#include "feature/orb_extractor.h"
 #include "geometry/camera.h"
 #include "io/settings.h"
 #include "slam/options.h"
@@ -16,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const geometry::PinholeCamera camera(*c);
       (void)camera;
     }
-    (void)s.orb();
+    (void)feature::OrbExtractorOptions::from(s);
     const slam::SlamOptions o = slam::SlamOptions::from(s);
     (void)o.describe();
   });

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 #include <opencv2/features2d.hpp>
@@ -56,42 +57,56 @@ std::string to_string(DescriptorBackend backend) {
   return backend == DescriptorBackend::OpenCV ? "opencv" : "builtin";
 }
 
-OrbExtractorOptions OrbExtractorOptions::from(const io::OrbParams& params) {
-  OrbExtractorOptions o;
-  o.n_features = params.n_features;
-  o.scale_factor = params.scale_factor;
-  o.n_levels = params.n_levels;
-  o.ini_th_fast = params.ini_th_fast;
-  o.min_th_fast = params.min_th_fast;
-  return o;
+const io::OptionTable<OrbExtractorOptions>& OrbExtractorOptions::option_table() {
+  using O = OrbExtractorOptions;
+  static const io::OptionTable<O> table = [] {
+    io::OptionTable<O> t;
+    const int max = std::numeric_limits<int>::max();
+    t.push_back(io::integer_option<O>("ORBextractor.nFeatures", DARKSLAM_FIELD(n_features), 1, max,
+                                      "features per image, over all levels (unset: 1000 per 640x480, at least 300)"));
+    t.push_back(io::number_option<O>("ORBextractor.scaleFactor", DARKSLAM_FIELD(scale_factor), io::above(1),
+                                     "scale between pyramid levels"));
+    t.push_back(io::integer_option<O>("ORBextractor.nLevels", DARKSLAM_FIELD(n_levels), 1, 32,
+                                      "pyramid levels (unset: 8, fewer when the coarsest would be under 100 px)"));
+    t.push_back(io::integer_option<O>("ORBextractor.iniThFAST", DARKSLAM_FIELD(ini_th_fast), 1, 255,
+                                      "first FAST threshold of a cell"));
+    t.push_back(io::integer_option<O>("ORBextractor.minThFAST", DARKSLAM_FIELD(min_th_fast), 1, 255,
+                                      "fallback FAST threshold where a cell finds nothing (at most iniThFAST)"));
+    t.push_back(io::integer_option<O>("ORBextractor.cellSize", DARKSLAM_FIELD(cell_size), 8, max,
+                                      "side of a FAST cell, px (unset: 30 at 640x480, with the image's share, 15 to 45)"));
+    t.push_back(io::flag_option<O>("ORBextractor.adaptiveThreshold", DARKSLAM_FIELD(adaptive_threshold),
+                                   "FAST thresholds lowered per cell with the cell's contrast"));
+    t.push_back(io::number_option<O>("ORBextractor.adaptiveRatio", DARKSLAM_FIELD(adaptive_ratio), io::above(0),
+                                     "adaptive first threshold per unit of the cell's intensity deviation"));
+    t.push_back(io::integer_option<O>("ORBextractor.adaptiveMinThFAST", DARKSLAM_FIELD(adaptive_min_th), 1, 255,
+                                      "floor of the adaptive thresholds (at most minThFAST)"));
+    t.push_back(io::flag_option<O>("ORBextractor.noiseAware", DARKSLAM_FIELD(noise_aware),
+                                   "FAST thresholds kept above the noise measured on each level"));
+    t.push_back(io::number_option<O>("ORBextractor.noiseFactorIni", DARKSLAM_FIELD(noise_ini_factor), io::above(0),
+                                     "first threshold at least this many noise sigmas"));
+    t.push_back(io::number_option<O>("ORBextractor.noiseFactorMin", DARKSLAM_FIELD(noise_min_factor), io::above(0),
+                                     "fallback threshold at least this many noise sigmas (at most noiseFactorIni)"));
+    t.push_back(io::number_option<O>("ORBextractor.quadtreeOversample", DARKSLAM_FIELD(quadtree_oversample),
+                                     io::at_least(1),
+                                     "quadtree nodes per feature, strongest kept (1: ORB-SLAM2's even spread)"));
+    t.push_back(io::flag_option<O>("ORBextractor.levelsByArea", DARKSLAM_FIELD(per_level_by_area),
+                                   "features per level by area (0: by 1/scale, as ORB-SLAM2)"));
+    t.push_back(io::choice_option<O>("ORBextractor.descriptor", DARKSLAM_FIELD(descriptor),
+                                     std::vector<std::pair<std::string, DescriptorBackend>>{
+                                         {"opencv", DescriptorBackend::OpenCV}, {"builtin", DescriptorBackend::Builtin}},
+                                     "steered BRIEF: OpenCV's learned pattern or our Gaussian one"));
+    return t;
+  }();
+  return table;
 }
 
 OrbExtractorOptions OrbExtractorOptions::from(const io::Settings& settings) {
-  OrbExtractorOptions o = from(settings.orb());
-  o.adaptive_threshold = settings.integer_or("ORBextractor.adaptiveThreshold", o.adaptive_threshold ? 1 : 0) != 0;
-  o.adaptive_ratio = settings.number_or("ORBextractor.adaptiveRatio", o.adaptive_ratio);
-  o.adaptive_min_th = settings.integer_or("ORBextractor.adaptiveMinThFAST", o.adaptive_min_th);
-  const int noise_aware = settings.integer_or("ORBextractor.noiseAware", o.noise_aware ? 1 : 0);
-  if (noise_aware != 0 && noise_aware != 1) {
-    fail("{}: ORBextractor.noiseAware {} (expected 0 or 1)", settings.source().string(), noise_aware);
-  }
-  o.noise_aware = noise_aware == 1;
-  o.noise_ini_factor = settings.number_or("ORBextractor.noiseFactorIni", o.noise_ini_factor);
-  o.noise_min_factor = settings.number_or("ORBextractor.noiseFactorMin", o.noise_min_factor);
-  o.quadtree_oversample = settings.number_or("ORBextractor.quadtreeOversample", o.quadtree_oversample);
-  o.cell_size = settings.integer_or("ORBextractor.cellSize", o.cell_size);
-  o.per_level_by_area = settings.integer_or("ORBextractor.levelsByArea", o.per_level_by_area ? 1 : 0) != 0;
-  const std::string descriptor = settings.string("ORBextractor.descriptor").value_or(to_string(o.descriptor));
-  if (descriptor == "opencv") {
-    o.descriptor = DescriptorBackend::OpenCV;
-  } else if (descriptor == "builtin") {
-    o.descriptor = DescriptorBackend::Builtin;
-  } else {
-    fail("{}: ORBextractor.descriptor '{}' (expected builtin or opencv)", settings.source().string(), descriptor);
-  }
+  OrbExtractorOptions o;
+  io::read_options(option_table(), settings, o);
   try {
     o.validate();
   } catch (const Error& e) {
+    if (settings.source().empty()) throw;
     fail("{}: {}", settings.source().string(), e.what());  // which file set the bad value
   }
   return o;

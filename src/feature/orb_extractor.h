@@ -20,6 +20,7 @@
 #include <opencv2/core.hpp>
 
 #include "feature/scale_levels.h"
+#include "io/option_table.h"
 #include "io/settings.h"
 
 namespace darkslam::feature {
@@ -72,9 +73,10 @@ struct OrbExtractorOptions {
   DescriptorBackend descriptor = DescriptorBackend::OpenCV;
   bool parallel = true;  // levels processed concurrently with cv::parallel_for_
 
-  // The ORBextractor.* keys of the foundation's settings, other fields at their defaults.
-  static OrbExtractorOptions from(const io::OrbParams& params);
-  // ORBextractor.* keys including the adaptive ones above.
+  // The ORBextractor.* keys (ORB-SLAM2's and ours): key, field, range, doc.
+  static const io::OptionTable<OrbExtractorOptions>& option_table();
+  // The defaults above with every ORBextractor.* key the settings set; Error (naming the file,
+  // line and key) for a value out of range.
   static OrbExtractorOptions from(const io::Settings& settings);
   // The feature count, pyramid levels and FAST cell size for images of `size`, each only where
   // `settings` does not set it (ORBextractor.nFeatures, .nLevels, .cellSize). ORB-SLAM2's values

@@ -347,7 +347,7 @@ TwoViewResult reconstruct_two_view(const std::vector<Vec2>& px1, const std::vect
     if (i != best) second = std::max(second, checks[i].n_good);
   const CheckResult& c = checks[best];
   const int min_good = std::max(static_cast<int>(o.min_good_fraction * n_inliers), o.min_triangulated);
-  const double ambiguity = res.model == TwoViewModel::Homography ? 0.75 : o.ambiguity_ratio;
+  const double ambiguity = res.model == TwoViewModel::Homography ? o.homography_ambiguity_ratio : o.ambiguity_ratio;
   res.parallax_deg = c.parallax_deg;
   if (c.n_good < min_good) {
     return fail(fmt::format("{} (R_H {:.2f}): only {} of {} inliers triangulate well (need {})", model_name,

@@ -30,6 +30,7 @@ struct TwoViewOptions {
   // accounts for F scoring higher than H on the same data (1-dof vs 2-dof gate).
   double homography_ratio = 0.40;
   double ambiguity_ratio = 0.7;     // second-best hypothesis must have fewer than this of the best
+  double homography_ambiguity_ratio = 0.75;  // the same for H's up to 8 decompositions
   int min_matches = 100;
   uint64_t seed = 0;                // RANSAC sampling (fixed for reproducibility)
 };

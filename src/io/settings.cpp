@@ -66,10 +66,23 @@ Settings Settings::load(const std::filesystem::path& file) {
 
 void Settings::set(const std::string& key, const std::string& value) { values_[key] = Entry{value, 0}; }
 
-void Settings::fail_key(const std::string& key, const std::string& expected) const {
+std::vector<std::string> Settings::keys() const {
+  std::vector<std::string> out;
+  out.reserve(values_.size());
+  for (const auto& [key, entry] : values_) out.push_back(key);
+  return out;
+}
+
+size_t Settings::line(const std::string& key) const {
+  const auto it = values_.find(key);
+  return it == values_.end() ? 0 : it->second.line;
+}
+
+void Settings::fail_value(const std::string& key, const std::string& expected) const {
   const Entry& e = values_.at(key);
   const std::string what = fmt::format("{}: expected {}, got '{}'", key, expected, e.text);
   if (e.line > 0) throw ParseError(source_, e.line, what);
+  if (!source_.empty()) fail("{}: {}", source_.string(), what);
   throw Error(what);
 }
 
@@ -79,7 +92,7 @@ std::optional<double> Settings::number(const std::string& key) const {
   const std::string& t = it->second.text;
   double v = 0;
   const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-  if (ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(v)) fail_key(key, "a number");
+  if (ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(v)) fail_value(key, "a number");
   return v;
 }
 
@@ -89,7 +102,7 @@ std::optional<int> Settings::integer(const std::string& key) const {
   const std::string& t = it->second.text;
   int v = 0;
   const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-  if (ec != std::errc() || ptr != t.data() + t.size()) fail_key(key, "an integer");
+  if (ec != std::errc() || ptr != t.data() + t.size()) fail_value(key, "an integer");
   return v;
 }
 
@@ -120,37 +133,17 @@ std::optional<CameraParams> Settings::camera() const {
   c.height = integer_or("Camera.height", 0);
   c.fps = number_or("Camera.fps", 0);
   c.rgb = integer_or("Camera.RGB", 1) != 0;
-  if (c.fx <= 0) fail_key("Camera.fx", "a positive focal length in pixels");
-  if (c.fy <= 0) fail_key("Camera.fy", "a positive focal length in pixels");
-  if (c.width < 0) fail_key("Camera.width", "a non-negative width in pixels");
-  if (c.height < 0) fail_key("Camera.height", "a non-negative height in pixels");
-  if (c.fps < 0) fail_key("Camera.fps", "a non-negative frame rate");
+  if (c.fx <= 0) fail_value("Camera.fx", "a positive focal length in pixels");
+  if (c.fy <= 0) fail_value("Camera.fy", "a positive focal length in pixels");
+  if (c.width < 0) fail_value("Camera.width", "a non-negative width in pixels");
+  if (c.height < 0) fail_value("Camera.height", "a non-negative height in pixels");
+  if (c.fps < 0) fail_value("Camera.fps", "a non-negative frame rate");
   return c;
-}
-
-OrbParams Settings::orb() const {
-  OrbParams o;
-  o.n_features = integer_or("ORBextractor.nFeatures", o.n_features);
-  o.scale_factor = number_or("ORBextractor.scaleFactor", o.scale_factor);
-  o.n_levels = integer_or("ORBextractor.nLevels", o.n_levels);
-  o.ini_th_fast = integer_or("ORBextractor.iniThFAST", o.ini_th_fast);
-  o.min_th_fast = integer_or("ORBextractor.minThFAST", o.min_th_fast);
-  if (o.n_features <= 0) fail_key("ORBextractor.nFeatures", "a positive feature count");
-  if (o.scale_factor <= 1.0) fail_key("ORBextractor.scaleFactor", "a scale factor above 1");
-  if (o.n_levels < 1 || o.n_levels > 32) fail_key("ORBextractor.nLevels", "a level count from 1 to 32");
-  if (o.ini_th_fast < 1 || o.ini_th_fast > 255) fail_key("ORBextractor.iniThFAST", "a FAST threshold from 1 to 255");
-  if (o.min_th_fast < 1 || o.min_th_fast > 255) fail_key("ORBextractor.minThFAST", "a FAST threshold from 1 to 255");
-  return o;
 }
 
 std::string describe(const CameraParams& c) {
   return fmt::format("camera: fx {} fy {} cx {} cy {} | k1 {} k2 {} p1 {} p2 {} k3 {} | {}x{} @ {} fps", c.fx,
                      c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, c.k3, c.width, c.height, c.fps);
-}
-
-std::string describe(const OrbParams& o) {
-  return fmt::format("ORB extractor: {} features, {} levels, scale {}, FAST {} / {}", o.n_features, o.n_levels,
-                     o.scale_factor, o.ini_th_fast, o.min_th_fast);
 }
 
 }  // namespace darkslam::io

@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace darkslam::io {
 
@@ -19,15 +20,6 @@ struct CameraParams {
   bool rgb = true;            // Camera.RGB: colour order of raw input (1 RGB, 0 BGR)
 };
 
-// ORBextractor.* keys; defaults are ORB-SLAM2's.
-struct OrbParams {
-  int n_features = 1000;
-  double scale_factor = 1.2;
-  int n_levels = 8;
-  int ini_th_fast = 20;
-  int min_th_fast = 7;
-};
-
 class Settings {
  public:
   Settings() = default;
@@ -36,6 +28,8 @@ class Settings {
 
   const std::filesystem::path& source() const { return source_; }
   bool has(const std::string& key) const { return values_.count(key) != 0; }
+  std::vector<std::string> keys() const;          // every key, sorted
+  size_t line(const std::string& key) const;      // 1-based line in the file; 0: set() or absent
   // Typed lookups; a present key of the wrong type is an error naming file, line and key.
   std::optional<double> number(const std::string& key) const;
   std::optional<int> integer(const std::string& key) const;
@@ -45,24 +39,25 @@ class Settings {
 
   // Camera.* keys; nullopt when Camera.fx is absent. Errors on incomplete or invalid values.
   std::optional<CameraParams> camera() const;
-  OrbParams orb() const;
+  // (ORBextractor.* keys: feature::OrbExtractorOptions::option_table().)
 
   // Sets a value as if read from the file (used by tests and command-line overrides).
   void set(const std::string& key, const std::string& value);
+
+  // Throws for a present key whose value is not what is expected: "FILE:LINE: KEY: expected
+  // EXPECTED, got 'VALUE'" (ParseError; a plain Error for values set() without a line).
+  [[noreturn]] void fail_value(const std::string& key, const std::string& expected) const;
 
  private:
   struct Entry {
     std::string text;
     size_t line = 0;
   };
-  [[noreturn]] void fail_key(const std::string& key, const std::string& expected) const;
-
   std::filesystem::path source_;
   std::map<std::string, Entry> values_;
 };
 
 // One line per used value, for the start-up echo of a run's configuration.
 std::string describe(const CameraParams& camera);
-std::string describe(const OrbParams& orb);
 
 }  // namespace darkslam::io

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <sstream>
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
@@ -28,6 +29,9 @@ enhance::FrameLight measure_light(const cv::Mat& image) {
 Frontend::Frontend(io::Settings settings, io::CameraParams camera, const FrontendOptions& options)
     : settings_(std::move(settings)), camera_(camera), options_(options) {
   slam_options_ = slam::SlamOptions::from(settings_);
+  for (const std::string& key : slam::SlamOptions::unknown_keys(settings_)) {
+    spdlog::warn("{}: not a settings key of darkslam, ignored (darkslam options lists them)", key);
+  }
   if (!settings_.has("Camera.fps") && camera_.fps > 0) slam_options_.frame_rate_hz = camera_.fps;
   slam_options_.seed = options_.seed;
   if (!options_.vocabulary.empty()) slam_options_.vocabulary = options_.vocabulary;
@@ -67,7 +71,9 @@ void Frontend::start(cv::Size size) {
   slam_options_.extractor.fit_to_image(size, settings_);
   if (options_.lookahead) slam_options_.extractor.parallel = false;
   spdlog::info("{}", io::describe(camera_));
-  spdlog::info("{}", slam_options_.describe());
+  // One log line per group of keys, each with the log's time and level.
+  std::istringstream echo(slam_options_.describe());
+  for (std::string line; std::getline(echo, line);) spdlog::info("{}", line);
   system_ = std::make_unique<slam::System>(geometry::PinholeCamera(camera_), slam_options_);
   if (!options_.load_map.empty()) {
     Stopwatch clock;

@@ -104,12 +104,12 @@ InitializationResult Initializer::process(const Frame& frame) {
   const bool may_widen = max_match_level() > 0;
   const std::vector<Vec2> prev_px = may_widen ? prev_matched_px_ : std::vector<Vec2>();
   int n_matches = feature::match_for_initialization(*reference_->features, *frame.features, prev_matched_px_, matches12,
-                                                    options_.init_search_window, 0.9f, true, 0);
+                                                    options_.init_search_window, static_cast<float>(options_.init_nn_ratio), true, 0);
   bool coarser = false;
   if (n_matches < r.min_points && may_widen) {
     prev_matched_px_ = prev_px;
     n_matches = feature::match_for_initialization(*reference_->features, *frame.features, prev_matched_px_, matches12,
-                                                  options_.init_search_window, 0.9f, true, max_match_level());
+                                                  options_.init_search_window, static_cast<float>(options_.init_nn_ratio), true, max_match_level());
     coarser = true;
   }
   if (n_matches < r.min_points) {

@@ -128,7 +128,7 @@ void LocalMapping::cull_recent_points(const map::KeyFrame& kf) {
     const uint64_t age = kf.id() - p->first_keyframe_id();
     if (p->bad()) {
       it = recent_points_.erase(it);
-    } else if (p->found_ratio() < 0.25 || (age >= 2 && p->n_observations() <= kMinObservations)) {
+    } else if (p->found_ratio() < options_.mapping_min_found_ratio || (age >= 2 && p->n_observations() <= kMinObservations)) {
       p->set_bad();
       map_->erase_point(p.get());
       ++culled;
@@ -197,7 +197,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
     const SE3& T2 = poses[n];
     const Vec3 O2 = T2.inverse().translation();
     const double baseline = (O2 - O1).norm();
-    if (median_depths[n] <= 0 || baseline / median_depths[n] < 0.01) continue;  // too little baseline
+    if (median_depths[n] <= 0 || baseline / median_depths[n] < options_.triangulation_min_baseline_ratio) continue;  // too little baseline
     const feature::FrameFeatures& f2 = *features2[n];
     const auto geo = feature::epipolar_geometry(T1, T2, K);
     feature::EpipolarSearchOptions so;
@@ -378,7 +378,7 @@ void LocalMapping::local_bundle_adjustment(map::KeyFrame& kf) {
 
 void LocalMapping::cull_keyframes(map::KeyFrame& kf) {
   std::lock_guard lock(map_->mutex());
-  constexpr int kObsThreshold = 3;
+  const int kObsThreshold = options_.mapping_redundant_observers;
   int culled = 0;
   for (map::KeyFrame* k : kf.covisibles_with_weight(1)) {
     if (k->id() == 0 || k->bad() || !k->loop_edges().empty()) continue;
@@ -397,7 +397,7 @@ void LocalMapping::cull_keyframes(map::KeyFrame& kf) {
       }
       if (seen_elsewhere >= kObsThreshold) ++redundant;
     }
-    if (n_points > 0 && redundant > 0.9 * n_points) {
+    if (n_points > 0 && redundant > options_.mapping_redundant_share * n_points) {
       k->set_bad();
       map_->erase_keyframe(k);
       ++culled;

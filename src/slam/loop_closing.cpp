@@ -18,7 +18,7 @@ namespace darkslam::slam {
 namespace {
 
 LoopDetectorOptions detector_options(const SlamOptions& o) {
-  LoopDetectorOptions d;
+  LoopDetectorOptions d = o.loop_detector;
   d.seed = o.seed;
   return d;
 }
@@ -37,10 +37,9 @@ class PauseMapping {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 // A loop's rotation correction may be up to loop_max_rotation_share of the turn since the loop
-// keyframe plus this allowance: a tracker that turned 90 degrees cannot have drifted 90 (a
+// keyframe plus loop_turn_allowance_deg (20): a tracker that turned 90 degrees cannot have drifted 90 (a
 // look-alike chart on another wall: 100 deg after 129 turned, measured), while the worst true
 // loop measured corrected 67 deg after 511 (the outward gaze's repeated texture, docs).
-constexpr double kTurnAllowanceDeg = SlamOptions::kLoopTurnAllowanceDeg;
 
 // The loop as an event, with the rotation it corrects and the rotation the camera turned since
 // the loop keyframe (the sum over the map's keyframes between the two, in id order). The caller
@@ -65,8 +64,8 @@ LoopClosureEvent loop_event(const map::Map& map, const LoopMatch& loop) {
   return ev;
 }
 
-bool plausible(const LoopClosureEvent& ev, double share) {
-  return share <= 0 || ev.rotation_deg <= share * (ev.turned_deg + kTurnAllowanceDeg);
+bool plausible(const LoopClosureEvent& ev, double share, double allowance_deg) {
+  return share <= 0 || ev.rotation_deg <= share * (ev.turned_deg + allowance_deg);
 }
 
 }  // namespace
@@ -140,11 +139,11 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
     std::lock_guard lock(stats_mutex_);
     stats_.detect_ms.push_back(clock.elapsed_ms());
   }
-  if (loop && !plausible(ev, options_.loop_max_rotation_share)) {
+  if (loop && !plausible(ev, options_.loop_max_rotation_share, options_.loop_turn_allowance_deg)) {
     spdlog::info("loop refused: keyframe {} (frame {}) with keyframe {} (frame {}), {} Sim3 inliers: it would turn the "
                  "map {:.1f} deg, more than {}x the {:.1f} deg turned since + {} deg",
                  ev.keyframe_id, ev.frame_index, ev.loop_keyframe_id, ev.loop_frame_index, ev.sim3_inliers,
-                 ev.rotation_deg, options_.loop_max_rotation_share, ev.turned_deg, kTurnAllowanceDeg);
+                 ev.rotation_deg, options_.loop_max_rotation_share, ev.turned_deg, options_.loop_turn_allowance_deg);
     std::lock_guard lock(stats_mutex_);
     stats_.refused.push_back(ev);
     return;

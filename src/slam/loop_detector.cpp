@@ -166,7 +166,7 @@ std::optional<LoopMatch> LoopDetector::verify(const map::KeyFramePtr& kf, const 
     const auto& f2 = cand->features();
     const auto usable2 = has_point(*cand);
     feature::GroupMatchOptions go;
-    go.nn_ratio = 0.75;
+    go.nn_ratio = options_.bow_nn_ratio;
     const auto bow_matches = feature::match_by_groups(f1, kf->bow_groups(), f2, cand->bow_groups(), go, &usable1, &usable2);
     if (static_cast<int>(bow_matches.size()) < options_.min_bow_matches) {
       notes.push_back(fmt::format("kf {} (frame {}): {} BoW matches", cand->id(), cand->frame_index(), bow_matches.size()));
@@ -265,7 +265,7 @@ std::optional<LoopMatch> LoopDetector::verify(const map::KeyFramePtr& kf, const 
       query_points.push_back(p);
     }
     feature::ProjectionSearchOptions so;
-    so.radius = 10;
+    so.radius = options_.search_radius_px;
     so.levels_below = 1;
     so.levels_above = 0;
     so.max_distance = feature::TH_LOW;

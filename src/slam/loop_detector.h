@@ -21,6 +21,7 @@
 #include "geometry/camera.h"
 #include "map/map.h"
 #include "place/vocabulary.h"
+#include "slam/options.h"  // LoopDetectorOptions
 
 namespace darkslam::slam {
 
@@ -34,15 +35,6 @@ struct LoopMatch {
   int matches = 0;  // non-null entries of `matched`
 };
 
-struct LoopDetectorOptions {
-  int min_keyframes = 10;          // no detection in a map with fewer keyframes ...
-  int keyframes_after_loop = 10;   // ... or this soon after the last loop
-  int consecutive_keyframes = 3;   // with consistent candidate groups, the current one included
-  int min_bow_matches = 20;
-  int min_sim3_inliers = 20;
-  int min_total_matches = 40;
-  uint64_t seed = 0;
-};
 
 class LoopDetector {
  public:

@@ -1,12 +1,16 @@
 // Every tunable of the SLAM core with its default, read from the settings file (ORB-SLAM2 keys
-// plus our own "DarkSLAM.*" keys) and echoed at start-up.
+// plus our own "DarkSLAM.*" keys) and echoed at start-up. SlamOptions::option_table() lists
+// every key with its field, range and doc; loading, validation, the start-up echo and README's
+// table (`darkslam options --markdown`) are made from it.
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "feature/orb_extractor.h"
 #include "geometry/two_view.h"
+#include "io/option_table.h"
 #include "io/settings.h"
 #include "optimize/bundle_adjuster.h"
 
@@ -16,6 +20,56 @@ namespace darkslam::slam {
 // ORB-SLAM2's one corner per quadtree node).
 constexpr double kDefaultQuadtreeOversample = 3.0;
 
+// Search windows, ratio tests and counts of tracking (slam/tracking.cpp); ORB-SLAM2's values.
+struct TrackingSearchOptions {
+  double motion_radius_px = 15;          // constant-velocity window (level-0 px; doubled when too few)
+  double motion_nn_ratio = 0.9;          // best / second-best descriptor distance there
+  int motion_min_matches = 20;           // fewer: the motion model failed
+  double wide_nn_ratio = 0.8;            // the wide window (wideRadius) ...
+  double wide_distinct_sigmas = 3.0;     // ... keeps matches this many sigmas better than any look-alike
+  double reference_nn_ratio = 0.7;       // reference-keyframe tracking by bag of words
+  int reference_min_matches = 15;        // fewer: reference tracking failed
+  double local_radius_px = 1.0;          // local-map search window, times the level's scale ...
+  double local_radius_after_reloc_px = 3.0;  // ... and in the 2 frames after a relocalization
+  double local_nn_ratio = 0.8;
+  double local_min_view_cos = 0.5;       // a point is searched when seen within 60 deg of its mean view
+  int local_max_keyframes = 80;          // local map: keyframes seeing the frame's points and their neighbours
+  int local_covisibles = 10;             // best covisible neighbours taken per such keyframe
+  int min_inliers_after_reloc = 50;      // local-map inliers needed in the second after a relocalization
+  int small_map_keyframes = 5;           // a lost map this small is replaced at once, not relocalized in
+};
+
+// Relocalization (slam/relocalizer.cpp; Mur-Artal et al. 2015, Sec. V-B).
+struct RelocalizationOptions {
+  double nn_ratio = 0.75;          // bag-of-words matches with a candidate keyframe
+  int min_candidate_matches = 15;  // a candidate needs this many
+  int max_candidates = 5;          // best raw database scores added to ORB-SLAM2's candidates
+  int pnp_iterations = 300;        // EPnP RANSAC
+  double pnp_error_px = 4.0;
+  double pnp_confidence = 0.99;
+  int pnp_min_inliers = 10;        // after RANSAC and after the first pose optimization
+  int min_inliers = 50;            // accepted with this many after the guided searches
+  int covisibles = 10;             // the candidate's best neighbours projected in the guided search
+  double guided_radius_px = 10;    // first guided search: window ...
+  int guided_max_distance = 100;   // ... and largest descriptor distance
+  int fine_min_inliers = 30;       // a second, narrower search when at least this many
+  double fine_radius_px = 3;
+  int fine_max_distance = 64;
+};
+
+// Loop detection and verification (slam/loop_detector.h).
+struct LoopDetectorOptions {
+  int min_keyframes = 10;          // no detection in a map with fewer keyframes ...
+  int keyframes_after_loop = 10;   // ... or this soon after the last loop
+  int consecutive_keyframes = 3;   // with consistent candidate groups, the current one included
+  double bow_nn_ratio = 0.75;      // bag-of-words matches with a candidate
+  int min_bow_matches = 20;
+  int min_sim3_inliers = 20;
+  double search_radius_px = 10;    // projecting the loop's covisible points
+  int min_total_matches = 40;
+  uint64_t seed = 0;               // (SlamOptions::seed)
+};
+
 struct SlamOptions {
   feature::OrbExtractorOptions extractor;  // ORBextractor.*
   // Initialization uses twice the features, as ORB-SLAM2's monocular mode does.
@@ -23,6 +77,7 @@ struct SlamOptions {
   geometry::TwoViewOptions two_view;
   int init_min_keypoints = 100;      // a frame with fewer cannot start initialization
   int init_search_window = 100;      // px, matching the reference frame to the current one
+  double init_nn_ratio = 0.9;        // best / second-best descriptor distance of those matches
   // Initialization matches the finest pyramid level's keypoints (ORB-SLAM2's
   // SearchForInitialization) and, when those fall short of the matches a pair needs, the
   // keypoints of this many levels from the finest, each within its own level
@@ -32,11 +87,15 @@ struct SlamOptions {
   int init_match_levels = 0;
   int init_max_frames = 30;          // a reference older than this is replaced (too much motion)
   int init_min_map_points = 100;     // after the initial BA, else start again
+  int init_ba_iterations = 20;       // the initial map's bundle adjustment
   double frame_rate_hz = 30.0;       // Camera.fps; keyframe spacing in frames
 
   int min_inliers_tracking = 30;     // local-map tracking succeeds with at least this many
   int min_inliers_motion = 10;       // motion-model / reference tracking before the local map
   double keyframe_ref_ratio = 0.9;   // new keyframe when tracking fewer than this of the ref's points
+  int keyframe_min_inliers = 15;     // ... and more than this many
+  TrackingSearchOptions search;
+  RelocalizationOptions relocalization;
   // A lost tracker relocalizes for this long (frames with keypoints to relocalize with, at
   // frame_rate_hz), then starts a new map; an earlier map is merged back in when place
   // recognition finds it again (slam/map_merging.h). ORB-SLAM3's atlas starts one at once.
@@ -56,6 +115,13 @@ struct SlamOptions {
 
   int local_ba_iterations = 5;       // first pass (then 10 without outliers)
   int covisible_for_triangulation = 20;
+  // Culling (ORB-SLAM2's rules): a new point found in fewer than this share of the frames
+  // that should have seen it goes; a keyframe goes when this share of its points is seen by
+  // at least mapping_redundant_observers other keyframes at the same or a finer scale.
+  double mapping_min_found_ratio = 0.25;
+  double mapping_redundant_share = 0.9;
+  int mapping_redundant_observers = 3;
+  double triangulation_min_baseline_ratio = 0.01;  // baseline / median depth of the neighbour
   // New points need rays at least this far apart (DarkSLAM.mapping.minParallaxDeg). ORB-SLAM2
   // uses 1.15 deg (cos 0.9998); a camera turning fast near a wall makes a keyframe every frame
   // with a few cm of baseline, and at that angle nothing in the new view gets triangulated.
@@ -81,7 +147,8 @@ struct SlamOptions {
   // turned since the loop keyframe (+ 20 deg): drift cannot undo most of a turn the tracker
   // followed (DarkSLAM.loopClosing.maxRotationShare; 0: no check, as ORB-SLAM2).
   double loop_max_rotation_share = 0.5;
-  static constexpr double kLoopTurnAllowanceDeg = 20.0;  // the "+ 20 deg" of that rule
+  double loop_turn_allowance_deg = 20.0;  // the "+ 20 deg" of that rule
+  LoopDetectorOptions loop_detector;
   // Iterations of a global bundle adjustment of every map with tracked frames when the run ends,
   // before the final trajectories are written (DarkSLAM.finalBundleAdjustment; 0: none). Loop
   // closing's global BA runs when the loop closes; the keyframes and points added after it only
@@ -98,8 +165,18 @@ struct SlamOptions {
   bool refine_frame_poses = true;
   int refine_max_observations = 200;  // DarkSLAM.refineFramePoses.maxObservations
 
-  // Throws darkslam::Error (file:line via Settings) for invalid values.
+  // What a run uses when no settings file sets a value: the struct's values with the SLAM
+  // system's extractor defaults (quadtree oversample 3, noise-aware FAST thresholds).
+  static SlamOptions defaults();
+  // Every settings key, in README's order.
+  static const io::OptionTable<SlamOptions>& option_table();
+  // defaults() with every key the settings set. Throws darkslam::Error naming file, line and
+  // key for a value of the wrong type or out of range.
   static SlamOptions from(const io::Settings& settings);
+  // Keys of ours (DarkSLAM.*, ORBextractor.*) that the settings set and no row reads: typos,
+  // as "FILE:LINE: KEY". (Other keys, Viewer.* and the like, belong to other programs.)
+  static std::vector<std::string> unknown_keys(const io::Settings& settings);
+  // The start-up echo: every key of option_table() with the value used, a line per group.
   std::string describe() const;
 };
 

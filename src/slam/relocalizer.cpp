@@ -15,10 +15,6 @@ namespace darkslam::slam {
 
 namespace {
 
-constexpr int kMinCandidateMatches = 15;
-constexpr int kMaxCandidates = 5;
-constexpr int kMinInliers = 50;
-
 int optimize(Frame &frame, const geometry::PinholeCamera &camera) {
   std::vector<optimize::PoseObservation> obs;
   std::vector<size_t> index;
@@ -44,7 +40,7 @@ int optimize(Frame &frame, const geometry::PinholeCamera &camera) {
 // its neighbours see the same place and add the points a dark, blurred first
 // view misses).
 int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::PinholeCamera &camera, double radius,
-                  int max_distance) {
+                  int max_distance, int covisibles) {
   std::set<const map::MapPoint *> have;
   std::vector<uint8_t> taken(frame.size(), 0);
   for (size_t i = 0; i < frame.size(); ++i) {
@@ -53,7 +49,7 @@ int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::
   std::vector<feature::ProjectionQuery> queries;
   std::vector<map::MapPointPtr> pts;
   std::vector<const map::KeyFrame *> kfs{&candidate};
-  for (const map::KeyFrame *n : candidate.best_covisibles(10))
+  for (const map::KeyFrame *n : candidate.best_covisibles(static_cast<size_t>(covisibles)))
     if (!n->bad()) kfs.push_back(n);
   for (const map::KeyFrame *kf_ptr : kfs) {
     const map::KeyFrame &kf = *kf_ptr;
@@ -93,6 +89,8 @@ int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::
 RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::PinholeCamera &camera,
                                 const SlamOptions &options, const PoseCheck &check) {
   RelocalizationResult res;
+  const RelocalizationOptions &ro = options.relocalization;
+  const size_t max_candidates = static_cast<size_t>(ro.max_candidates);
   // Score keyframes by descriptor matches to their map points.
   struct Candidate {
     map::KeyFramePtr kf;
@@ -100,7 +98,7 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
   };
   std::vector<Candidate> candidates;
   feature::GroupMatchOptions go;
-  go.nn_ratio = 0.75;
+  go.nn_ratio = ro.nn_ratio;
   auto usable_points = [](const map::KeyFrame &kf) {
     std::vector<uint8_t> usable(kf.size(), 0);
     for (size_t i = 0; i < kf.size(); ++i) usable[i] = kf.point(i) && !kf.point(i)->bad();
@@ -111,7 +109,7 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
     // well), and then the keyframes with the best raw scores it may have
     // grouped away.
     std::vector<map::KeyFramePtr> kfs = relocalization_candidates(map, frame.bow->bow);
-    for (const auto &c : map.database()->query(frame.bow->bow, kMaxCandidates)) {
+    for (const auto &c : map.database()->query(frame.bow->bow, max_candidates)) {
       map::KeyFramePtr kf = map.keyframe(c.id);
       if (kf && !kf->bad() && std::find(kfs.begin(), kfs.end(), kf) == kfs.end()) kfs.push_back(kf);
     }
@@ -120,7 +118,7 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
       const auto usable = usable_points(*kf);
       auto m = feature::match_by_groups(kf->features(), kf->bow_groups(), *frame.features, frame.bow->groups, go,
                                         &usable, nullptr);
-      if (static_cast<int>(m.size()) >= kMinCandidateMatches) candidates.push_back({kf, std::move(m)});
+      if (static_cast<int>(m.size()) >= ro.min_candidate_matches) candidates.push_back({kf, std::move(m)});
     }
   } else {
     feature::FeatureGroups g2;
@@ -133,11 +131,11 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
         if (usable[i]) g1[0].push_back(static_cast<int>(i));
       if (g1.empty()) continue;
       auto m = feature::match_by_groups(kf->features(), g1, *frame.features, g2, go, &usable, nullptr);
-      if (static_cast<int>(m.size()) >= kMinCandidateMatches) candidates.push_back({kf, std::move(m)});
+      if (static_cast<int>(m.size()) >= ro.min_candidate_matches) candidates.push_back({kf, std::move(m)});
     }
     std::sort(candidates.begin(), candidates.end(),
               [](const auto &a, const auto &b) { return a.matches.size() > b.matches.size(); });
-    if (candidates.size() > kMaxCandidates) candidates.resize(kMaxCandidates);
+    if (candidates.size() > max_candidates) candidates.resize(max_candidates);
   }
   if (candidates.empty()) {
     res.note = "relocalization: no keyframe shares enough matches";
@@ -162,26 +160,30 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
     std::vector<int> inliers;
     cv::setRNGSeed(static_cast<int>(options.seed));
     const bool found =
-        cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, 300, 4.0f, 0.99, inliers, cv::SOLVEPNP_EPNP);
-    if (!found || inliers.size() < 10) continue;
+        cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, ro.pnp_iterations,
+                           static_cast<float>(ro.pnp_error_px), ro.pnp_confidence, inliers, cv::SOLVEPNP_EPNP);
+    if (!found || static_cast<int>(inliers.size()) < ro.pnp_min_inliers) continue;
     frame.clear_matches();
     frame.T_c_w = geometry::se3_from_rvec_tvec(rvec, tvec);
     for (int k : inliers) frame.points[pairs[static_cast<size_t>(k)].first] = pairs[static_cast<size_t>(k)].second;
     int n = optimize(frame, camera);
-    if (n < 10) continue;
-    if (n < kMinInliers) {
-      if (n + guided_search(frame, *c.kf, camera, 10, 100) >= kMinInliers) n = optimize(frame, camera);
-      if (n > 30 && n < kMinInliers) {
-        if (n + guided_search(frame, *c.kf, camera, 3, 64) >= kMinInliers) n = optimize(frame, camera);
+    if (n < ro.pnp_min_inliers) continue;
+    const int need = ro.min_inliers;
+    if (n < need) {
+      if (n + guided_search(frame, *c.kf, camera, ro.guided_radius_px, ro.guided_max_distance, ro.covisibles) >= need)
+        n = optimize(frame, camera);
+      if (n > ro.fine_min_inliers && n < need) {
+        if (n + guided_search(frame, *c.kf, camera, ro.fine_radius_px, ro.fine_max_distance, ro.covisibles) >= need)
+          n = optimize(frame, camera);
       }
     }
-    if (n >= kMinInliers && check) {
+    if (n >= need && check) {
       if (std::string why = check(*frame.T_c_w); !why.empty()) {
         rejected += fmt::format("; keyframe {} ({} inliers) rejected: {}", c.kf->id(), n, why);
         continue;
       }
     }
-    if (n >= kMinInliers) {
+    if (n >= need) {
       res.ok = true;
       res.keyframe = c.kf;
       res.inliers = n;

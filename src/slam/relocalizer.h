@@ -1,6 +1,6 @@
 // Relocalization after tracking is lost (Mur-Artal et al. 2015, Sec. V-B): candidate keyframes,
 // descriptor matches with their map points, PnP RANSAC, pose optimization and a guided search
-// for more matches; accepted with >= 50 inliers. The pose continues the same map.
+// for more matches; accepted with DarkSLAM.relocalization.minInliers (50). The pose continues the same map.
 //
 // Candidates come from the map's bag-of-words keyframe database, and matches from the shared
 // vocabulary nodes (frame.bow must be set). Without a vocabulary, every keyframe is a candidate

@@ -191,7 +191,8 @@ io::Trajectory System::frame_trajectory(std::optional<int> map_id, bool refine) 
 }
 
 SE3 System::final_pose(const TrackedFrame& f, bool refine) const {
-  constexpr size_t kMinMatches = 30;  // as many as tracking needs (min_inliers_tracking's default)
+  // As many matches as tracking needs (DarkSLAM.tracking.minInliers).
+  const size_t kMinMatches = static_cast<size_t>(options_.min_inliers_tracking);
   std::vector<optimize::PoseObservation> obs;
   SE3 T_c_w;
   const MapNow now = map_now(f.map);

@@ -150,7 +150,8 @@ TrackOutcome Tracking::track(Frame frame) {
       std::lock_guard lock(map_->mutex());
       // A young map of 5 keyframes or fewer is rather started again (ORB-SLAM2 resets); a
       // loaded map is relocalized in whatever its size.
-      if ((options_.relocalize && map_->n_keyframes() > 5) || map_ == loaded_map_) {
+      const size_t small = static_cast<size_t>(options_.search.small_map_keyframes);
+      if ((options_.relocalize && map_->n_keyframes() > small) || map_ == loaded_map_) {
         reloc = relocalize(frame, *map_, camera_, options_, reachable(*map_, frame));
       }
     }
@@ -164,12 +165,13 @@ TrackOutcome Tracking::track(Frame frame) {
       // Only frames relocalization could use count (a blackout's black frames do not).
       if (static_cast<int>(frame.size()) > options_.init_min_keypoints) ++lost_frames_;
       const double lost_s = lost_frames_ / options_.frame_rate_hz;
-      const bool small_map = map_->n_keyframes() <= 5 && map_ != loaded_map_;
+      const bool small_map =
+          map_->n_keyframes() <= static_cast<size_t>(options_.search.small_map_keyframes) && map_ != loaded_map_;
       const bool no_relocalization = !options_.relocalize && map_ != loaded_map_;
       if (!localize_only_ && (small_map || no_relocalization || lost_s > options_.lost_seconds_before_new_map)) {
         if (small_map && map_->n_keyframes() > 0) discarded_maps_.insert(map_->id());
         lost_map_ = small_map ? nullptr : map_;
-        start_new_map(small_map ? "lost with a map of 5 keyframes or fewer"
+        start_new_map(small_map ? fmt::format("lost with a map of {} keyframes or fewer", options_.search.small_map_keyframes)
                                 : fmt::format("no relocalization in {:.2f} s of usable frames", lost_s));
       } else {
         out.state = state_;
@@ -351,7 +353,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
     }
   }
   optimize::BAOptions bo;
-  bo.iterations_first = 20;
+  bo.iterations_first = options_.init_ba_iterations;
   bo.second_pass = false;
   bo.solver = options_.ba_solver;
   const auto ba = optimize::bundle_adjust(kfs, pts, obs, intrinsics(camera_), bo);
@@ -450,13 +452,14 @@ int Tracking::search_from(Frame& frame, const SE3& T_c_w, const feature::Project
     return n;
   };
   int n = assign(feature::search_by_projection(queries, *frame.features, so));
-  if (n < 20 && widen) {
+  const int min_matches = options_.search.motion_min_matches;
+  if (n < min_matches && widen) {
     frame.clear_matches();
     feature::ProjectionSearchOptions wider = so;
     wider.radius = 2 * so.radius;
     n = assign(feature::search_by_projection(queries, *frame.features, wider));
   }
-  if (n < 20) {
+  if (n < min_matches) {
     spdlog::debug("frame {}: motion model found {} matches of {} projected points", frame.index, n, queries.size());
     return 0;
   }
@@ -470,10 +473,10 @@ int Tracking::search_from(Frame& frame, const SE3& T_c_w, const feature::Project
 bool Tracking::track_with_motion_model(Frame& frame, const SE3& velocity) {
   const SE3 predicted = velocity * *last_frame_.T_c_w;
   feature::ProjectionSearchOptions so;
-  so.radius = 15;  // ORB-SLAM2's monocular window (30 when it finds too few)
+  so.radius = options_.search.motion_radius_px;  // ORB-SLAM2's monocular 15 px (30 when it finds too few)
   so.levels_below = 1;
   so.levels_above = 1;
-  so.nn_ratio = 0.9;
+  so.nn_ratio = options_.search.motion_nn_ratio;
   so.check_orientation = true;
   SE3 start = predicted;
   bool corrected = false;
@@ -485,8 +488,8 @@ bool Tracking::track_with_motion_model(Frame& frame, const SE3& velocity) {
     // corrects the prediction (opt-in: docs/benchmarks.md, "Repeated texture").
     feature::ProjectionSearchOptions wide = so;
     wide.radius = options_.motion_wide_radius_px;
-    wide.nn_ratio = 0.8;
-    wide.distinct_sigmas = 3.0;
+    wide.nn_ratio = options_.search.wide_nn_ratio;
+    wide.distinct_sigmas = options_.search.wide_distinct_sigmas;
     const int wide_inliers = search_from(frame, predicted, wide, false);
     spdlog::debug("frame {}: {} inliers from unambiguous wide matches", frame.index, wide_inliers);
     if (wide_inliers >= options_.min_inliers_tracking) start = *frame.T_c_w, corrected = true;
@@ -506,7 +509,7 @@ bool Tracking::track_reference_keyframe(Frame& frame) {
   std::vector<uint8_t> usable1(kf.size(), 0);
   for (size_t i = 0; i < kf.size(); ++i) usable1[i] = kf.point(i) && !kf.point(i)->bad();
   feature::GroupMatchOptions go;
-  go.nn_ratio = 0.7;
+  go.nn_ratio = options_.search.reference_nn_ratio;
   std::vector<feature::Match> matches;
   if (kf.has_bow() && ensure_bow(frame)) {
     matches = feature::match_by_groups(kf.features(), kf.bow_groups(), *frame.features, frame.bow->groups, go,
@@ -519,7 +522,7 @@ bool Tracking::track_reference_keyframe(Frame& frame) {
     matches = feature::match_by_groups(kf.features(), g1, *frame.features, g2, go, &usable1, nullptr);
   }
   spdlog::debug("frame {}: reference keyframe {} gives {} matches", frame.index, kf.id(), matches.size());
-  if (matches.size() < 15) return false;
+  if (static_cast<int>(matches.size()) < options_.search.reference_min_matches) return false;
   for (const auto& m : matches) frame.points[static_cast<size_t>(m.i2)] = kf.point(static_cast<size_t>(m.i1));
   frame.T_c_w = *last_frame_.T_c_w;
   const int inliers = optimize_and_discard(frame, true);
@@ -530,7 +533,7 @@ bool Tracking::track_reference_keyframe(Frame& frame) {
 
 void Tracking::update_local_map(const Frame& frame) {
   // Local keyframes: those that see the frame's points, plus their best neighbours, children
-  // and parents (ORB-SLAM2's UpdateLocalKeyFrames), at most 80.
+  // and parents (ORB-SLAM2's UpdateLocalKeyFrames), at most DarkSLAM.tracking.localKeyframes.
   map::KeyFrameMap<int> counter;
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& p = frame.points[i];
@@ -548,8 +551,9 @@ void Tracking::update_local_map(const Frame& frame) {
     if (chosen.insert(kf).second) order.push_back(kf);
   }
   const size_t first_ring = order.size();
-  for (size_t k = 0; k < first_ring && order.size() < 80; ++k) {
-    for (map::KeyFrame* n : order[k]->best_covisibles(10))
+  const size_t max_kfs = static_cast<size_t>(options_.search.local_max_keyframes);
+  for (size_t k = 0; k < first_ring && order.size() < max_kfs; ++k) {
+    for (map::KeyFrame* n : order[k]->best_covisibles(static_cast<size_t>(options_.search.local_covisibles)))
       if (!n->bad() && chosen.insert(n).second) order.push_back(n);
     for (map::KeyFrame* c : order[k]->children())
       if (!c->bad() && chosen.insert(c).second) order.push_back(c);
@@ -584,7 +588,7 @@ int Tracking::search_local_points(Frame& frame, int& in_view) {
   std::vector<map::MapPointPtr> query_points;
   for (const auto& p : local_points_) {
     if (p->bad() || matched.count(p.get())) continue;
-    const auto pred = predict_in_view(*p, *frame.T_c_w, *frame.features, camera_, 0.5);
+    const auto pred = predict_in_view(*p, *frame.T_c_w, *frame.features, camera_, options_.search.local_min_view_cos);
     if (!pred) continue;
     p->increase_visible();
     queries.push_back(projection_query(*p, *pred));
@@ -593,10 +597,11 @@ int Tracking::search_local_points(Frame& frame, int& in_view) {
   in_view = static_cast<int>(matched.size() + queries.size());
   feature::ProjectionSearchOptions so;
   // A wider window right after relocalization, whose pose is less certain.
-  so.radius = last_reloc_frame_ && frame.index < *last_reloc_frame_ + 2 ? 3.0 : 1.0;
+  so.radius = last_reloc_frame_ && frame.index < *last_reloc_frame_ + 2 ? options_.search.local_radius_after_reloc_px
+                                                                        : options_.search.local_radius_px;
   so.levels_below = 1;
   so.levels_above = 0;
-  so.nn_ratio = 0.8;
+  so.nn_ratio = options_.search.local_nn_ratio;
   const auto m = feature::search_by_projection(queries, *frame.features, so, taken);
   int n = 0;
   for (size_t k = 0; k < m.size(); ++k)
@@ -626,7 +631,7 @@ bool Tracking::track_local_map(Frame& frame, int& inliers, double& match_share) 
   }
   match_share = in_view > 0 ? static_cast<double>(inliers) / in_view : 0.0;
   const bool after_reloc = last_reloc_frame_ && frame.index < *last_reloc_frame_ + static_cast<size_t>(options_.frame_rate_hz);
-  return inliers >= (after_reloc ? 50 : options_.min_inliers_tracking);
+  return inliers >= (after_reloc ? options_.search.min_inliers_after_reloc : options_.min_inliers_tracking);
 }
 
 bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
@@ -640,7 +645,7 @@ bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
   const bool idle = mapping_.accepts_keyframes();
   const bool c1a = frame.index >= last_kf_frame_ + max_frames;
   const bool c1b = idle;  // min frames 0
-  const bool c2 = inliers < options_.keyframe_ref_ratio * ref_matches && inliers > 15;
+  const bool c2 = inliers < options_.keyframe_ref_ratio * ref_matches && inliers > options_.keyframe_min_inliers;
   if ((c1a || c1b) && c2) {
     if (idle) return true;
     mapping_.interrupt_ba();

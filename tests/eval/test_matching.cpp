@@ -235,7 +235,9 @@ TEST(MatchesCli, ConfigSetsTheExtractor) {
   r = test::run_command(fmt::format("{} matches --dataset {} --fps 30 --config {} --quiet", exe, q(dir / "seq"),
                                     q(dir / "bad.yaml")));
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("bad.yaml: ORB extractor: quadtree_oversample 0.5"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bad.yaml:2: ORBextractor.quadtreeOversample: expected a number >= 1, got '0.5'"),
+            std::string::npos)
+      << r.output;
   r = test::run_command(fmt::format("{} matches --dataset {} --fps 30 --config {} --quiet", exe, q(dir / "seq"),
                                     q(dir / "missing.yaml")));
   EXPECT_EQ(r.exit_code, 1) << r.output;

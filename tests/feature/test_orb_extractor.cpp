@@ -124,11 +124,11 @@ TEST(OrbExtractor, ScaleConstantsFollowOrbSlam2) {
 }
 
 TEST(OrbExtractor, OptionsComeFromSettingsAndAreValidated) {
-  io::OrbParams p;
-  p.n_features = 1500;
-  p.n_levels = 6;
-  p.ini_th_fast = 18;
-  p.min_th_fast = 5;
+  io::Settings p;
+  p.set("ORBextractor.nFeatures", "1500");
+  p.set("ORBextractor.nLevels", "6");
+  p.set("ORBextractor.iniThFAST", "18");
+  p.set("ORBextractor.minThFAST", "5");
   const auto o = OrbExtractorOptions::from(p);
   EXPECT_EQ(o.n_features, 1500);
   EXPECT_EQ(o.n_levels, 6);
@@ -593,7 +593,7 @@ TEST(OrbExtractor, NoiseAwareSettingsAreReadAndValidated) {
   };
   io::Settings two;
   two.set("ORBextractor.noiseAware", "2");
-  EXPECT_NE(message(two).find("ORBextractor.noiseAware 2 (expected 0 or 1)"), std::string::npos) << message(two);
+  EXPECT_NE(message(two).find("ORBextractor.noiseAware: expected 0 or 1, got '2'"), std::string::npos) << message(two);
   io::Settings inverted;
   inverted.set("ORBextractor.noiseFactorIni", "2");
   inverted.set("ORBextractor.noiseFactorMin", "3");

@@ -68,12 +68,11 @@ TEST(Settings, ReadsOrbSlam2FileAsIs) {
   EXPECT_DOUBLE_EQ(cam->fps, 30.0);
   EXPECT_TRUE(cam->rgb);
   EXPECT_EQ(cam->width, 0);  // not in ORB-SLAM2's file: taken from the images
-  const OrbParams orb = s.orb();
-  EXPECT_EQ(orb.n_features, 1000);
-  EXPECT_DOUBLE_EQ(orb.scale_factor, 1.2);
-  EXPECT_EQ(orb.n_levels, 8);
-  EXPECT_EQ(orb.ini_th_fast, 20);
-  EXPECT_EQ(orb.min_th_fast, 7);
+  EXPECT_EQ(s.integer("ORBextractor.nFeatures"), 1000);
+  EXPECT_DOUBLE_EQ(s.number_or("ORBextractor.scaleFactor", 0), 1.2);
+  EXPECT_EQ(s.integer("ORBextractor.nLevels"), 8);
+  EXPECT_EQ(s.integer("ORBextractor.iniThFAST"), 20);
+  EXPECT_EQ(s.integer("ORBextractor.minThFAST"), 7);
   EXPECT_DOUBLE_EQ(s.number_or("Viewer.ViewpointF", 0), 500.0);
 }
 
@@ -94,7 +93,7 @@ TEST(Settings, NestedOwnKeysAndDefaults) {
   const Settings s = Settings::load(dir / "s.yaml");
   EXPECT_EQ(s.string("DarkSLAM.enhancer").value(), "sci:medium");
   EXPECT_EQ(s.integer("DarkSLAM.seed").value(), 3);
-  EXPECT_EQ(s.orb().n_features, 1000);
+  EXPECT_FALSE(s.has("ORBextractor.nFeatures"));
   EXPECT_FALSE(s.has("DarkSLAM.missing"));
 }
 
@@ -111,7 +110,14 @@ TEST(Settings, BadValuesNameFileLineAndKey) {
   test::write_file(dir / "m.yaml", "Camera.fx: 500\nCamera.fy: 500\n");
   EXPECT_THROW(Settings::load(dir / "m.yaml").camera(), Error);
   test::write_file(dir / "o.yaml", "ORBextractor.nLevels: 0\n");
-  EXPECT_THROW(Settings::load(dir / "o.yaml").orb(), ParseError);
+  try {
+    Settings::load(dir / "o.yaml").fail_value("ORBextractor.nLevels", "an integer in [1, 32]");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("o.yaml:1: ORBextractor.nLevels: expected an integer in [1, 32], got '0'"),
+              std::string::npos)
+        << e.what();
+  }
   test::write_file(dir / "y.yaml", "Camera.fx: [1, 2\n");
   EXPECT_THROW(Settings::load(dir / "y.yaml"), ParseError);
   EXPECT_THROW(Settings::load(dir / "none.yaml"), Error);

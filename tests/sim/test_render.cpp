@@ -149,7 +149,7 @@ TEST(RenderCli, WritesATumDatasetWithCameraAndExactTimestamps) {
   EXPECT_EQ(cam->height, 480);
   EXPECT_EQ(cam->fps, 30.0);
   EXPECT_EQ(cam->k1, 0.0);
-  EXPECT_EQ(settings.orb().n_features, 1000);
+  EXPECT_EQ(settings.integer("ORBextractor.nFeatures"), 1000);
   size_t i = 0;
   while (auto f = dataset->next()) {
     EXPECT_EQ(f->t_ns, std::llround(i * 1e9 / 30.0));

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <map>
@@ -292,52 +293,30 @@ TEST(RunCli, BadInputIsAClearError) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("typo.yaml:1: Camera.fx: expected a number, got '5OO'"), std::string::npos) << r.output;
 
-  // A SLAM value out of range names the file that set it.
-  test::write_file(dir / "parallax.yaml",
-                   io::read_file(fs::path(tum()) / "camera.yaml") + "\nDarkSLAM.mapping.minParallaxDeg: -1\n");
-  r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "parallax.yaml").string() +
-                        " --out " + (dir / "o").string() + " -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("parallax.yaml: DarkSLAM.mapping.minParallaxDeg must be within [0, 90) degrees"),
-            std::string::npos)
-      << r.output;
-  test::write_file(dir / "reloc.yaml",
-                   io::read_file(fs::path(tum()) / "camera.yaml") + "\nDarkSLAM.tracking.relocalize: 2\n");
-  r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "reloc.yaml").string() +
-                        " --out " + (dir / "o").string() + " -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("reloc.yaml: DarkSLAM.tracking.relocalize must be 0 or 1"), std::string::npos) << r.output;
-  for (const auto& [key, value, message] :
-       {std::tuple{"DarkSLAM.mapping.epipolarRatio", "1.5", "DarkSLAM.mapping.epipolarRatio must be within (0, 1]"},
-        std::tuple{"DarkSLAM.tracking.wideRadius", "-3", "DarkSLAM.tracking.wideRadius must be within [0, 500] px"},
-        std::tuple{"DarkSLAM.init.matchLevels", "-1", "DarkSLAM.init.matchLevels must be at least 0"},
-        std::tuple{"DarkSLAM.ba.solver", "g2o", "DarkSLAM.ba.solver must be ceres or schur, got 'g2o'"},
-        std::tuple{"DarkSLAM.loopClosing.maxRotationShare", "-0.5",
-                   "DarkSLAM.loopClosing.maxRotationShare must be at least 0 (0: no check)"}}) {
-    test::write_file(dir / "value.yaml",
-                     io::read_file(fs::path(tum()) / "camera.yaml") + "\n" + key + ": " + value + "\n");
+  // A SLAM value out of range names the file, the line and the key that set it, and what the
+  // key accepts (slam::SlamOptions::option_table()).
+  for (const auto& [key, value, accepts] :
+       {std::tuple{"DarkSLAM.mapping.minParallaxDeg", "-1", "a number in [0, 90)"},
+        std::tuple{"DarkSLAM.tracking.relocalize", "2", "0 or 1"},
+        std::tuple{"DarkSLAM.mapping.epipolarRatio", "1.5", "a number in (0, 1]"},
+        std::tuple{"DarkSLAM.tracking.wideRadius", "-3", "a number in [0, 500]"},
+        std::tuple{"DarkSLAM.init.matchLevels", "-1", "an integer in [0, 32]"},
+        std::tuple{"DarkSLAM.ba.solver", "g2o", "ceres or schur"},
+        std::tuple{"DarkSLAM.loopClosing.maxRotationShare", "-0.5", "a number >= 0"},
+        std::tuple{"DarkSLAM.tracking.relocalizeSpeedFactor", "-1", "a number >= 0"},
+        std::tuple{"DarkSLAM.tracking.relocalizeMinMatchShare", "1.5", "a number in [0, 1]"},
+        std::tuple{"DarkSLAM.relocalization.minInliers", "3", "an integer >= 4"},
+        std::tuple{"DarkSLAM.finalBundleAdjustment", "-5", "an integer >= 0"}}) {
+    const std::string text = io::read_file(fs::path(tum()) / "camera.yaml") + "\n" + key + ": " + value + "\n";
+    const auto line = std::count(text.begin(), text.end(), '\n');  // the last line
+    test::write_file(dir / "value.yaml", text);
     r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "value.yaml").string() +
                           " --out " + (dir / "o").string() + " -q");
     EXPECT_EQ(r.exit_code, 1) << r.output;
-    EXPECT_NE(r.output.find(std::string("value.yaml: ") + message), std::string::npos) << r.output;
+    const std::string message =
+        fmt::format("value.yaml:{}: {}: expected {}, got '{}'", line, key, accepts, value);
+    EXPECT_NE(r.output.find(message), std::string::npos) << message << "\n" << r.output;
   }
-  for (const auto& [key, message] : std::vector<std::pair<std::string, std::string>>{
-           {"DarkSLAM.tracking.relocalizeSpeedFactor: -1", "DarkSLAM.tracking.relocalizeSpeedFactor must be >= 0"},
-           {"DarkSLAM.tracking.relocalizeMinMatchShare: 1.5",
-            "DarkSLAM.tracking.relocalizeMinMatchShare must be within [0, 1]"}}) {
-    test::write_file(dir / "bound.yaml", io::read_file(fs::path(tum()) / "camera.yaml") + "\n" + key + "\n");
-    r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "bound.yaml").string() +
-                          " --out " + (dir / "o").string() + " -q");
-    EXPECT_EQ(r.exit_code, 1) << r.output;
-    EXPECT_NE(r.output.find("bound.yaml: " + message), std::string::npos) << r.output;
-  }
-  test::write_file(dir / "fba.yaml",
-                   io::read_file(fs::path(tum()) / "camera.yaml") + "\nDarkSLAM.finalBundleAdjustment: -5\n");
-  r = test::run_command(exe() + " run --dataset " + tum() + " --config " + (dir / "fba.yaml").string() + " --out " +
-                        (dir / "o").string() + " -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("fba.yaml: DarkSLAM.finalBundleAdjustment must be at least 0"), std::string::npos)
-      << r.output;
 }
 
 // The lights go out for 2 s: tracking is lost, then relocalizes in the same map within 10
@@ -422,8 +401,9 @@ TEST(RunCli, DefaultFrontEndWritesPerFrameDiagnostics) {
   auto r = test::run_command(exe() + " run --dataset " + seq.string() + " --out " + (dir / "out").string() +
                              " --no-mapping-thread --seed 1 -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("1234 features"), std::string::npos) << "camera.yaml read as settings:\n" << r.output;
-  EXPECT_NE(r.output.find("noise-aware"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("ORBextractor: nFeatures 1234,"), std::string::npos) << "camera.yaml read as settings:\n"
+                                                                            << r.output;
+  EXPECT_NE(r.output.find("noiseAware 1"), std::string::npos) << r.output;
   const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
   EXPECT_EQ(j["enhancer"].get<std::string>().rfind("auto:", 0), 0u) << j["enhancer"];
 
@@ -478,8 +458,9 @@ TEST(RunCli, StartUpLogShowsTheValuesInUse) {
   const auto r = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + settings.string() +
                                    " --max-frames 2 -q --out " + (dir / "out").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* s : {"frames with more than 77 keypoints", "123 RANSAC iterations", "(10 before the local map)",
-                        "lost: no relocalization, a new map after 0.75 s", "vocabulary: none"}) {
+  for (const char* s : {"] info DarkSLAM.init: featuresFactor 2, minKeypoints 77,", "ransacIterations 123,",
+                        "minInliersMotion 10,", "lostSecondsBeforeNewMap 0.75, relocalize 0,", "vocabulary none,",
+                        "DarkSLAM.ba: solver ceres", "command line: seed 0, mapping threaded"}) {
     EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
   }
   const auto bound = tum_settings_with(dir / "b.yaml",
@@ -488,8 +469,7 @@ TEST(RunCli, StartUpLogShowsTheValuesInUse) {
   const auto rb = test::run_command(exe() + " run --dataset tum:" + tum() + " --config " + bound.string() +
                                     " --max-frames 2 -q --out " + (dir / "out2").string());
   ASSERT_EQ(rb.exit_code, 0) << rb.output;
-  for (const char* s : {"relocalize where reachable (2.5x the fastest speed of the last 5 s)",
-                        "confirmed when the local map matches 0.4x as well as tracking did"}) {
+  for (const char* s : {"relocalizeSpeedFactor 2.5, relocalizeMinMatchShare 0.4"}) {
     EXPECT_NE(rb.output.find(s), std::string::npos) << s << "\n" << rb.output;
   }
 }
