@@ -81,8 +81,8 @@ const std::shared_ptr<map::Map>& the_map() {
 
 const std::vector<uint8_t>& the_bytes() {
   static const std::vector<uint8_t> b = [] {
-    std::lock_guard lock(the_map()->mutex());
-    return map::serialize_map(*the_map(), camera(), &vocabulary());
+    const map::MapLock lock(*the_map());
+    return map::serialize_map(lock, *the_map(), camera(), &vocabulary());
   }();
   return b;
 }
@@ -90,8 +90,8 @@ const std::vector<uint8_t>& the_bytes() {
 void BM_Serialize(benchmark::State& state) {
   const auto& m = the_map();
   state.counters["MB"] = static_cast<double>(the_bytes().size()) / 1e6;
-  std::lock_guard lock(m->mutex());
-  for (auto _ : state) benchmark::DoNotOptimize(map::serialize_map(*m, camera(), &vocabulary()));
+  const map::MapLock lock(*m);
+  for (auto _ : state) benchmark::DoNotOptimize(map::serialize_map(lock, *m, camera(), &vocabulary()));
 }
 BENCHMARK(BM_Serialize)->Unit(benchmark::kMillisecond);
 

@@ -1,5 +1,6 @@
 #include "map/map.h"
 
+#include <cassert>
 #include <utility>
 
 namespace darkslam::map {
@@ -18,11 +19,15 @@ void Map::erase_keyframe(const KeyFrame* kf) {
 }
 void Map::erase_point(const MapPoint* p) { points_.erase(p->id()); }
 
-std::map<uint64_t, KeyFramePtr> Map::take_keyframes() {
+std::map<uint64_t, KeyFramePtr> Map::take_keyframes(const MapGuard& lock) {
+  expect_held(lock, *this);
   if (database_) database_->clear();
   return std::exchange(keyframes_, {});
 }
-std::unordered_map<uint64_t, MapPointPtr> Map::take_points() { return std::exchange(points_, {}); }
+std::unordered_map<uint64_t, MapPointPtr> Map::take_points(const MapGuard& lock) {
+  expect_held(lock, *this);
+  return std::exchange(points_, {});
+}
 
 KeyFramePtr Map::keyframe(uint64_t id) const {
   const auto it = keyframes_.find(id);

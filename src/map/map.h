@@ -9,6 +9,7 @@
 #pragma once
 
 #include <atomic>
+#include <cassert>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -22,6 +23,47 @@
 #include "place/keyframe_database.h"
 
 namespace darkslam::map {
+
+class Map;
+
+// Proof that this thread holds a map's mutex. The only way to lock a map is to make a MapLock
+// (or a TwoMapLock), and a function that needs the lock takes one (`const MapGuard&`), so the
+// compiler checks what "the caller holds the map mutex" comments used to ask; holds() says
+// which maps (asserted in debug builds). Keep it short-lived: copy what a solver needs under it,
+// solve without it.
+class MapGuard {
+ public:
+  virtual bool holds(const Map& map) const = 0;
+
+ protected:
+  MapGuard() = default;
+  ~MapGuard() = default;
+};
+
+class MapLock final : public MapGuard {
+ public:
+  explicit MapLock(const Map& map);
+  MapLock(const MapLock&) = delete;
+  MapLock& operator=(const MapLock&) = delete;
+  bool holds(const Map& map) const override { return map_ == &map; }
+
+ private:
+  const Map* map_;
+  std::lock_guard<std::mutex> lock_;
+};
+
+// Both maps of a merge, locked at once in an order that cannot deadlock (std::scoped_lock).
+class TwoMapLock final : public MapGuard {
+ public:
+  TwoMapLock(const Map& a, const Map& b);
+  TwoMapLock(const TwoMapLock&) = delete;
+  TwoMapLock& operator=(const TwoMapLock&) = delete;
+  bool holds(const Map& map) const override { return &map == a_ || &map == b_; }
+
+ private:
+  const Map *a_, *b_;
+  std::scoped_lock<std::mutex, std::mutex> lock_;
+};
 
 class Map {
  public:
@@ -41,7 +83,6 @@ class Map {
   int id() const { return id_; }
   // Bag-of-words index of this map's keyframes (internally locked), or nullptr.
   place::KeyframeDatabase* database() const { return database_.get(); }
-  std::mutex& mutex() const { return mutex_; }
 
   uint64_t next_point_id() { return ids_->point++; }
   uint64_t next_keyframe_id() { return ids_->keyframe++; }
@@ -64,9 +105,8 @@ class Map {
     merged_scale_ = scale;
   }
   // Moves every keyframe (retired ones too) and point out (for merging), leaving the map empty.
-  // The caller holds the mutex.
-  std::map<uint64_t, KeyFramePtr> take_keyframes();
-  std::unordered_map<uint64_t, MapPointPtr> take_points();
+  std::map<uint64_t, KeyFramePtr> take_keyframes(const MapGuard& lock);
+  std::unordered_map<uint64_t, MapPointPtr> take_points(const MapGuard& lock);
   std::vector<KeyFramePtr> take_retired_keyframes() { return std::exchange(retired_keyframes_, {}); }
   void adopt_retired_keyframes(const std::vector<KeyFramePtr>& kfs) {
     retired_keyframes_.insert(retired_keyframes_.end(), kfs.begin(), kfs.end());
@@ -92,6 +132,8 @@ class Map {
   const std::vector<MapPointPtr>& reference_points() const { return reference_points_; }
 
  private:
+  friend class MapLock;
+  friend class TwoMapLock;
   int id_;
   std::unique_ptr<place::KeyframeDatabase> database_;
   mutable std::mutex mutex_;
@@ -103,5 +145,13 @@ class Map {
   std::vector<KeyFramePtr> retired_keyframes_;
   std::vector<MapPointPtr> reference_points_;
 };
+
+// Checks in debug builds that `lock` holds `map` (release builds: the type is the proof).
+inline void expect_held([[maybe_unused]] const MapGuard& lock, [[maybe_unused]] const Map& map) {
+  assert(lock.holds(map));
+}
+
+inline MapLock::MapLock(const Map& map) : map_(&map), lock_(map.mutex_) {}
+inline TwoMapLock::TwoMapLock(const Map& a, const Map& b) : a_(&a), b_(&b), lock_(a.mutex_, b.mutex_) {}
 
 }  // namespace darkslam::map

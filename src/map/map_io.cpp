@@ -1,6 +1,7 @@
 // The map file (see map_io.h for the layout).
 #include "map/map_io.h"
 
+#include <cassert>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -132,8 +133,9 @@ std::vector<const T*> sorted_by_id(const std::vector<const T*>& items) {
 
 }  // namespace
 
-std::vector<uint8_t> serialize_map(const Map& map, const geometry::PinholeCamera& camera,
+std::vector<uint8_t> serialize_map(const MapGuard& lock, const Map& map, const geometry::PinholeCamera& camera,
                                    const place::Vocabulary* vocabulary) {
+  expect_held(lock, map);
   std::vector<uint8_t> out;
   size_t estimate = 4096;
   for (const auto& [id, kf] : map.keyframes()) estimate += 256 + kf->size() * 100;
@@ -237,8 +239,8 @@ size_t save_map(const fs::path& file, const Map& map, const geometry::PinholeCam
                 const place::Vocabulary* vocabulary) {
   std::vector<uint8_t> bytes;
   {
-    std::lock_guard lock(map.mutex());
-    bytes = serialize_map(map, camera, vocabulary);
+    const MapLock lock(map);
+    bytes = serialize_map(lock, map, camera, vocabulary);
   }
   try {
     io::AtomicFile out(file);
@@ -464,7 +466,7 @@ std::shared_ptr<Map> deserialize_map(std::span<const uint8_t> bytes, const std::
   }
   map->set_next_ids(next_kf_id, next_point_id);
   {
-    std::lock_guard lock(map->mutex());
+    const MapLock lock(*map);
     for (const auto& kf : kf_order) {
       if (options.compute_bow) options.compute_bow(*kf);
       map->add_keyframe(kf);

@@ -72,10 +72,10 @@ struct MapLoadOptions {
   bool check_identity = true;
 };
 
-// The bytes of a map file. The caller holds map.mutex().
-std::vector<uint8_t> serialize_map(const Map& map, const geometry::PinholeCamera& camera,
+// The bytes of a map file (`lock` holds `map`).
+std::vector<uint8_t> serialize_map(const MapGuard& lock, const Map& map, const geometry::PinholeCamera& camera,
                                    const place::Vocabulary* vocabulary);
-// Writes the map atomically (temporary file + rename); takes map.mutex() while serializing.
+// Writes the map atomically (temporary file + rename); locks the map while serializing.
 // Returns the file size. Error naming the file on failure.
 size_t save_map(const std::filesystem::path& file, const Map& map, const geometry::PinholeCamera& camera,
                 const place::Vocabulary* vocabulary);

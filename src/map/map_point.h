@@ -1,8 +1,8 @@
 // A 3D landmark: position, the keyframes that observe it, a representative descriptor, the mean
 // viewing direction and the distance range over which ORB can detect it (scale invariance).
 //
-// Locking: every mutable field is guarded by the owning Map's mutex (Map::mutex()); the caller
-// holds it. See map.h for the scheme.
+// Locking: every mutable field is guarded by the owning Map's mutex; the caller holds it (a
+// map::MapLock). See map.h for the scheme.
 #pragma once
 
 #include <array>

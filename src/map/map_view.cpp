@@ -19,7 +19,7 @@ MapView view_of(const Map& map, int min_covisibility_weight) {
   MapView v;
   v.map_id = map.id();
   {
-    std::lock_guard lock(map.mutex());
+    const MapLock lock(map);
     v.points.reserve(map.n_points());
     for (const auto& [id, p] : map.points()) {
       if (!p->bad()) v.points.push_back({id, p->position(), p->n_observations()});

@@ -34,7 +34,7 @@ struct MapView {
   std::vector<Edge> loops;          // loop edges of loop closing
 };
 
-// Takes map.mutex() while copying. Each undirected edge appears once.
+// Locks the map while copying. Each undirected edge appears once.
 MapView view_of(const Map& map, int min_covisibility_weight = 15);
 
 }  // namespace darkslam::map

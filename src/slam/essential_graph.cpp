@@ -1,5 +1,6 @@
 #include "slam/essential_graph.h"
 
+#include <cassert>
 #include <unordered_map>
 #include <utility>
 
@@ -8,7 +9,8 @@
 
 namespace darkslam::slam {
 
-EssentialGraphStats optimize_essential_graph(map::Map& map, const EssentialGraphInput& in) {
+EssentialGraphStats optimize_essential_graph(const map::MapGuard& lock, map::Map& map, const EssentialGraphInput& in) {
+  map::expect_held(lock, map);
   EssentialGraphStats stats;
   std::vector<map::KeyFrame*> kfs;
   std::unordered_map<const map::KeyFrame*, size_t> index;

@@ -36,7 +36,7 @@ struct EssentialGraphStats {
   double solve_ms = 0;
 };
 
-// Optimizes and applies the result to the map. The caller holds the map mutex.
-EssentialGraphStats optimize_essential_graph(map::Map& map, const EssentialGraphInput& input);
+// Optimizes and applies the result to the map (`lock` holds it).
+EssentialGraphStats optimize_essential_graph(const map::MapGuard& lock, map::Map& map, const EssentialGraphInput& input);
 
 }  // namespace darkslam::slam

@@ -1,11 +1,13 @@
 #include "slam/global_ba.h"
 
+#include <cassert>
 #include <deque>
 #include <unordered_map>
 
 namespace darkslam::slam {
 
-GlobalBaProblem global_ba_snapshot(const map::Map& map) {
+GlobalBaProblem global_ba_snapshot(const map::MapGuard& lock, const map::Map& map) {
+  map::expect_held(lock, map);
   GlobalBaProblem pb;
   std::unordered_map<const map::KeyFrame*, size_t> kf_index;
   for (const auto& [id, kf] : map.keyframes()) {
@@ -44,7 +46,8 @@ bool global_ba_solve(GlobalBaProblem& pb, const optimize::PinholeIntrinsics& int
   return !r.aborted;
 }
 
-GlobalBaMergeStats global_ba_merge(map::Map& map, const GlobalBaProblem& pb) {
+GlobalBaMergeStats global_ba_merge(const map::MapGuard& lock, map::Map& map, const GlobalBaProblem& pb) {
+  map::expect_held(lock, map);
   GlobalBaMergeStats stats;
   // Pose before and after for every keyframe the result reaches.
   std::unordered_map<map::KeyFrame*, std::pair<SE3, SE3>> moved;  // T_c_w before, after

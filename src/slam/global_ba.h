@@ -31,12 +31,12 @@ struct GlobalBaMergeStats {
   size_t points_propagated = 0;
 };
 
-// The caller holds the map mutex. The map's first keyframe is fixed (gauge).
-GlobalBaProblem global_ba_snapshot(const map::Map& map);
+// A copy of the map's problem (`lock` holds `map`). The map's first keyframe is fixed (gauge).
+GlobalBaProblem global_ba_snapshot(const map::MapGuard& lock, const map::Map& map);
 // True when it ran to the end (not aborted).
 bool global_ba_solve(GlobalBaProblem& problem, const optimize::PinholeIntrinsics& intrinsics, int iterations,
                      const std::atomic<bool>* abort, optimize::BaSolver solver = optimize::BaSolver::Ceres);
-// The caller holds the map mutex (and has paused local mapping).
-GlobalBaMergeStats global_ba_merge(map::Map& map, const GlobalBaProblem& problem);
+// Writes the solution back (`lock` holds `map`; the caller has paused local mapping).
+GlobalBaMergeStats global_ba_merge(const map::MapGuard& lock, map::Map& map, const GlobalBaProblem& problem);
 
 }  // namespace darkslam::slam

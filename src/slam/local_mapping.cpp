@@ -76,7 +76,7 @@ void LocalMapping::process(KeyframeMessage& message) {
   if (!has_new_keyframes() && !abort_ba_) {
     bool enough;
     {
-      std::lock_guard lock(map_->mutex());
+      const map::MapLock lock(*map_);
       enough = map_->n_keyframes() > 2;
     }
     if (enough) local_bundle_adjustment(*kf);
@@ -89,7 +89,7 @@ void LocalMapping::process(KeyframeMessage& message) {
   if (!sink_) return;
   bool culled;
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     culled = kf->bad();
   }
   if (!culled && sink_) sink_({map_, kf});
@@ -97,7 +97,7 @@ void LocalMapping::process(KeyframeMessage& message) {
 
 void LocalMapping::link_keyframe(const map::KeyFramePtr& kf_ptr) {
   map::KeyFrame& kf = *kf_ptr;
-  std::lock_guard lock(map_->mutex());
+  const map::MapLock lock(*map_);
   for (size_t i = 0; i < kf.size(); ++i) {
     const map::MapPointPtr& p = kf.point(i);
     if (!p) continue;
@@ -120,7 +120,7 @@ void LocalMapping::link_keyframe(const map::KeyFramePtr& kf_ptr) {
 namespace darkslam::slam {
 
 void LocalMapping::cull_recent_points(const map::KeyFrame& kf) {
-  std::lock_guard lock(map_->mutex());
+  const map::MapLock lock(*map_);
   constexpr int kMinObservations = 2;  // monocular
   int culled = 0;
   for (auto it = recent_points_.begin(); it != recent_points_.end();) {
@@ -168,7 +168,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
   std::vector<uint8_t> usable1;
   SE3 T1;
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     neighbours = kf.best_covisibles(static_cast<size_t>(options_.covisible_for_triangulation));
     T1 = kf.T_c_w();
     features1 = kf.features_ptr();
@@ -231,7 +231,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
   }
   int n_created = 0;
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     for (const auto& c : created) {
       if (kf.point(c.i1) || c.kf2->bad() || c.kf2->point(c.i2)) continue;
       auto p = std::make_shared<map::MapPoint>(map_->next_point_id(), c.p_w, kf.id());
@@ -259,7 +259,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
 }
 
 void LocalMapping::fuse_with_neighbours(map::KeyFrame& kf) {
-  std::lock_guard lock(map_->mutex());
+  const map::MapLock lock(*map_);
   std::vector<map::KeyFrame*> targets;
   map::KeyFrameSet seen{&kf};
   for (map::KeyFrame* n : kf.best_covisibles(20)) {
@@ -271,7 +271,7 @@ void LocalMapping::fuse_with_neighbours(map::KeyFrame& kf) {
   }
   // This keyframe's points into the neighbours...
   const std::vector<map::MapPointPtr> own = kf.points();
-  for (map::KeyFrame* t : targets) fuse_points(*map_, *t, own, camera_);
+  for (map::KeyFrame* t : targets) fuse_points(lock, *map_, *t, own, camera_);
   // ...and the neighbours' points into this keyframe.
   std::vector<map::MapPointPtr> candidates;
   std::set<const map::MapPoint*> added;
@@ -280,7 +280,7 @@ void LocalMapping::fuse_with_neighbours(map::KeyFrame& kf) {
       if (p && !p->bad() && added.insert(p.get()).second) candidates.push_back(p);
     }
   }
-  fuse_points(*map_, kf, candidates, camera_);
+  fuse_points(lock, *map_, kf, candidates, camera_);
   for (const auto& p : kf.points()) {
     if (p && !p->bad()) {
       p->update_descriptor();
@@ -305,7 +305,7 @@ void LocalMapping::local_bundle_adjustment(map::KeyFrame& kf) {
   std::vector<optimize::BAObservation> ba_obs;
   std::vector<std::pair<map::KeyFrame*, map::MapPoint*>> obs_refs;
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     map::KeyFrameMap<size_t> kf_index;
     auto add_kf = [&](map::KeyFrame* k, bool fixed) {
       kf_index[k] = kfs.size();
@@ -350,7 +350,7 @@ void LocalMapping::local_bundle_adjustment(map::KeyFrame& kf) {
   const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
   const optimize::BAResult r = optimize::bundle_adjust(ba_kfs, ba_pts, ba_obs, intr, bo);
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     for (size_t k = 0; k < kfs.size(); ++k) {
       if (!ba_kfs[k].fixed && !kfs[k]->bad()) kfs[k]->set_pose(ba_kfs[k].T_c_w);
     }
@@ -377,7 +377,7 @@ void LocalMapping::local_bundle_adjustment(map::KeyFrame& kf) {
 }
 
 void LocalMapping::cull_keyframes(map::KeyFrame& kf) {
-  std::lock_guard lock(map_->mutex());
+  const map::MapLock lock(*map_);
   const int kObsThreshold = options_.mapping_redundant_observers;
   int culled = 0;
   for (map::KeyFrame* k : kf.covisibles_with_weight(1)) {

@@ -1,5 +1,6 @@
 #include "slam/loop_closing.h"
 
+#include <cassert>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -42,9 +43,9 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 // loop measured corrected 67 deg after 511 (the outward gaze's repeated texture, docs).
 
 // The loop as an event, with the rotation it corrects and the rotation the camera turned since
-// the loop keyframe (the sum over the map's keyframes between the two, in id order). The caller
-// holds the map mutex.
-LoopClosureEvent loop_event(const map::Map& map, const LoopMatch& loop) {
+// the loop keyframe (the sum over the map's keyframes between the two, in id order).
+LoopClosureEvent loop_event(const map::MapGuard& lock, const map::Map& map, const LoopMatch& loop) {
+  map::expect_held(lock, map);
   LoopClosureEvent ev;
   ev.keyframe_id = loop.keyframe->id();
   ev.loop_keyframe_id = loop.loop_keyframe->id();
@@ -129,11 +130,11 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
   size_t n_candidates = 0;
   LoopClosureEvent ev;
   {
-    std::lock_guard lock(map->mutex());
-    const auto candidates = detector_.detect(*map, kf);
+    const map::MapLock lock(*map);
+    const auto candidates = detector_.detect(lock, *map, kf);
     n_candidates = candidates.size();
-    if (!candidates.empty()) loop = detector_.verify(kf, candidates, why);
-    if (loop) ev = loop_event(*map, *loop);
+    if (!candidates.empty()) loop = detector_.verify(lock, kf, candidates, why);
+    if (loop) ev = loop_event(lock, *map, *loop);
   }
   {
     std::lock_guard lock(stats_mutex_);
@@ -180,7 +181,7 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
 bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
   stop_global_ba();  // its result would undo this correction
   PauseMapping pause(mapping_);
-  std::lock_guard lock(map.mutex());
+  const map::MapLock lock(map);
   map::KeyFrame* kf = loop.keyframe.get();
   map::KeyFrame* loop_kf = loop.loop_keyframe.get();
   if (kf->bad() || loop_kf->bad()) return false;
@@ -218,9 +219,9 @@ bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
 
   // 2. Duplicates: the verified matches first, then the loop side's points projected into
   //    every group keyframe; the loop side's point survives (it anchors the older map).
-  adopt_matched_points(map, *kf, loop.matched);
+  adopt_matched_points(lock, map, *kf, loop.matched);
   int fused = 0;
-  for (map::KeyFrame* k : group) fused += fuse_points(map, *k, loop.loop_points, camera_, 4.0, FuseKeep::Projected);
+  for (map::KeyFrame* k : group) fused += fuse_points(lock, map, *k, loop.loop_points, camera_, 4.0, FuseKeep::Projected);
 
   // 3. Links the loop created: each group keyframe's new neighbours, not counting the group.
   map::KeyFrameMap<map::KeyFrameSet> before;
@@ -237,7 +238,7 @@ bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
   }
 
   // 4. Essential graph in Sim(3); then the loop edge stays in the graph for later loops.
-  const EssentialGraphStats egs = optimize_essential_graph(map, eg);
+  const EssentialGraphStats egs = optimize_essential_graph(lock, map, eg);
   kf->add_loop_edge(loop_kf);
   loop_kf->add_loop_edge(kf);
   {
@@ -256,14 +257,16 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
   if (!kf->has_bow()) return false;
   for (const auto& weak : seen_maps_) {
     const std::shared_ptr<map::Map> other = weak.lock();
-    // A map of 5 keyframes or fewer was given up by tracking as unreliable.
-    if (!other || other == map || other->merged_into() || !other->database() || other->n_keyframes() <= 5) continue;
+    // A map of DarkSLAM.tracking.smallMapKeyframes (5) or fewer was given up by tracking as unreliable.
+    if (!other || other == map || other->merged_into() || !other->database() ||
+        other->n_keyframes() <= static_cast<size_t>(options_.search.small_map_keyframes))
+      continue;
     Stopwatch clock;
     std::optional<LoopMatch> match;
     std::string why;
     int confirmed = 0;
     {
-      std::scoped_lock lock(map->mutex(), other->mutex());
+      const map::TwoMapLock lock(*map, *other);
       if (kf->bad()) return false;
       place::QueryOptions q;
       q.min_common_words_ratio = 0.8;
@@ -274,9 +277,9 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
         if (n->has_bow()) min_score = std::min(min_score, detector_.score(kf->bow(), n->bow()));
       }
       q.min_score = min_score;
-      const auto candidates = grouped_candidates(*other, kf->bow(), q);
-      if (!candidates.empty()) match = detector_.verify(kf, candidates, why);
-      if (match) confirmed = confirm_in_covisible(*match, camera_, kMergeCovisibleChecked, kMergeMinMatches);
+      const auto candidates = grouped_candidates(lock, *other, kf->bow(), q);
+      if (!candidates.empty()) match = detector_.verify(lock, kf, candidates, why);
+      if (match) confirmed = confirm_in_covisible(lock, *match, camera_, kMergeCovisibleChecked, kMergeMinMatches);
     }
     if (!match) {
       if (merge_streak_.map_id == other->id()) merge_streak_ = {};
@@ -293,9 +296,9 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
     {
       stop_global_ba();
       PauseMapping pause(mapping_);
-      std::scoped_lock lock(map->mutex(), other->mutex());
+      const map::TwoMapLock lock(*map, *other);
       if (kf->bad() || match->loop_keyframe->bad()) return false;
-      ev = merge_maps(*other, map, *match, camera_);
+      ev = merge_maps(lock, *other, map, *match, camera_);
     }
     merge_streak_ = {};
     detector_.reset();
@@ -336,8 +339,8 @@ void LoopClosing::run_global_ba(const std::shared_ptr<map::Map>& map) {
   Stopwatch clock;
   GlobalBaProblem problem;
   {
-    std::lock_guard lock(map->mutex());
-    problem = global_ba_snapshot(*map);
+    const map::MapLock lock(*map);
+    problem = global_ba_snapshot(lock, *map);
   }
   const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
   if (!global_ba_solve(problem, intr, options_.global_ba_iterations, &abort_gba_, options_.ba_solver)) {
@@ -349,8 +352,8 @@ void LoopClosing::run_global_ba(const std::shared_ptr<map::Map>& map) {
   GlobalBaMergeStats merged;
   {
     PauseMapping pause(mapping_);
-    std::lock_guard lock(map->mutex());
-    merged = global_ba_merge(*map, problem);
+    const map::MapLock lock(*map);
+    merged = global_ba_merge(lock, *map, problem);
   }
   const double ms = clock.elapsed_ms();
   spdlog::info("global bundle adjustment: {} keyframes, {} points in {:.0f} ms; {} keyframes and {} points created "

@@ -1,5 +1,6 @@
 #include "slam/loop_detector.h"
 
+#include <cassert>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -99,7 +100,9 @@ void LoopDetector::reset() {
   last_loop_keyframe_.reset();
 }
 
-std::vector<map::KeyFramePtr> LoopDetector::detect(const map::Map& map, const map::KeyFramePtr& kf) {
+std::vector<map::KeyFramePtr> LoopDetector::detect(const map::MapGuard& lock, const map::Map& map,
+                                                  const map::KeyFramePtr& kf) {
+  map::expect_held(lock, map);
   if (!map.database() || !kf->has_bow() || kf->bad()) return {};
   if (static_cast<int>(map.n_keyframes()) < options_.min_keyframes) return {};
   if (last_loop_keyframe_ && kf->id() < *last_loop_keyframe_ + static_cast<uint64_t>(options_.keyframes_after_loop))
@@ -116,7 +119,7 @@ std::vector<map::KeyFramePtr> LoopDetector::detect(const map::Map& map, const ma
   q.min_common_words_ratio = 0.8;
   q.min_score = min_score;
   q.skip = [&excluded](place::KeyframeId id) { return excluded.count(id) != 0; };
-  const std::vector<map::KeyFramePtr> candidates = grouped_candidates(map, kf->bow(), q);
+  const std::vector<map::KeyFramePtr> candidates = grouped_candidates(lock, map, kf->bow(), q);
   if (candidates.empty()) {
     groups_.clear();
     return {};
@@ -154,7 +157,8 @@ std::vector<map::KeyFramePtr> LoopDetector::detect(const map::Map& map, const ma
   return accepted;
 }
 
-std::optional<LoopMatch> LoopDetector::verify(const map::KeyFramePtr& kf, const std::vector<map::KeyFramePtr>& candidates,
+std::optional<LoopMatch> LoopDetector::verify(const map::MapGuard& /*lock: the proof*/, const map::KeyFramePtr& kf,
+                                              const std::vector<map::KeyFramePtr>& candidates,
                                               std::string& why) const {
   const Mat33 K = camera_.K();
   const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};

@@ -41,12 +41,12 @@ class LoopDetector {
   LoopDetector(const geometry::PinholeCamera& camera, std::shared_ptr<const place::Vocabulary> vocabulary,
                const LoopDetectorOptions& options);
 
-  // Consistent loop candidates for `kf` (empty: none). The caller holds the map mutex.
-  std::vector<map::KeyFramePtr> detect(const map::Map& map, const map::KeyFramePtr& kf);
-  // Geometric verification of the candidates; `why` says why none passed. The caller holds the
-  // map mutex.
-  std::optional<LoopMatch> verify(const map::KeyFramePtr& kf, const std::vector<map::KeyFramePtr>& candidates,
-                                  std::string& why) const;
+  // Consistent loop candidates for `kf` (empty: none); `lock` holds `map`.
+  std::vector<map::KeyFramePtr> detect(const map::MapGuard& lock, const map::Map& map, const map::KeyFramePtr& kf);
+  // Geometric verification of the candidates; `why` says why none passed. `lock` holds the
+  // maps of `kf` and of the candidates.
+  std::optional<LoopMatch> verify(const map::MapGuard& lock, const map::KeyFramePtr& kf,
+                                  const std::vector<map::KeyFramePtr>& candidates, std::string& why) const;
 
   // The vocabulary's L1 score of two bags of words.
   double score(const place::BowVector& a, const place::BowVector& b) const { return vocabulary_->score(a, b); }

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cassert>
 #include <set>
 
 #include "slam/essential_graph.h"
@@ -10,7 +11,10 @@
 
 namespace darkslam::slam {
 
-MapMoveCounts move_map(map::Map& from, const std::shared_ptr<map::Map>& into, const Sim3& S_into_from) {
+MapMoveCounts move_map(const map::TwoMapLock& lock, map::Map& from, const std::shared_ptr<map::Map>& into,
+                       const Sim3& S_into_from) {
+  map::expect_held(lock, from);
+  map::expect_held(lock, *into);
   MapMoveCounts n;
   const Sim3 S_from_into = S_into_from.inverse();
   map::KeyFrame* into_root = nullptr;
@@ -20,7 +24,7 @@ MapMoveCounts move_map(map::Map& from, const std::shared_ptr<map::Map>& into, co
       break;
     }
   }
-  for (const auto& [id, kf] : from.take_keyframes()) {
+  for (const auto& [id, kf] : from.take_keyframes(lock)) {
     kf->move_to_world(S_from_into);
     // One spanning tree: from's root (its first keyframe, the lowest ids of the run so far) under
     // into's root. Parents keep smaller ids than children inside each part, and culling picks
@@ -30,7 +34,7 @@ MapMoveCounts move_map(map::Map& from, const std::shared_ptr<map::Map>& into, co
     ++n.keyframes;
   }
   for (const auto& kf : from.take_retired_keyframes()) kf->move_to_world(S_from_into);
-  for (const auto& [id, p] : from.take_points()) {
+  for (const auto& [id, p] : from.take_points(lock)) {
     p->set_position(S_into_from * p->position());
     into->add_point(p);
     ++n.points;
@@ -42,7 +46,8 @@ MapMoveCounts move_map(map::Map& from, const std::shared_ptr<map::Map>& into, co
   return n;
 }
 
-int confirm_in_covisible(const LoopMatch& match, const geometry::PinholeCamera& camera, size_t n, int min_matches) {
+int confirm_in_covisible(const map::TwoMapLock& /*lock: the proof*/, const LoopMatch& match,
+                         const geometry::PinholeCamera& camera, size_t n, int min_matches) {
   int confirmed = 0;
   const SE3 T_w_c = match.keyframe->T_w_c();
   for (map::KeyFrame* k : match.keyframe->best_covisibles(n)) {
@@ -69,8 +74,8 @@ int confirm_in_covisible(const LoopMatch& match, const geometry::PinholeCamera& 
   return confirmed;
 }
 
-MapMergeEvent merge_maps(map::Map& from, const std::shared_ptr<map::Map>& into, const LoopMatch& match,
-                         const geometry::PinholeCamera& camera) {
+MapMergeEvent merge_maps(const map::TwoMapLock& lock, map::Map& from, const std::shared_ptr<map::Map>& into,
+                         const LoopMatch& match, const geometry::PinholeCamera& camera) {
   MapMergeEvent ev;
   map::KeyFrame* kf = match.keyframe.get();
   map::KeyFrame* other = match.loop_keyframe.get();
@@ -88,14 +93,14 @@ MapMergeEvent merge_maps(map::Map& from, const std::shared_ptr<map::Map>& into, 
   ev.scale = S_into_from.scale();
   std::set<map::KeyFrame*> moved;
   for (const auto& [id, k] : from.keyframes()) moved.insert(k.get());
-  ev.moved = move_map(from, into, S_into_from);
+  ev.moved = move_map(lock, from, into, S_into_from);
 
   // The seam: the verified matches first, then from's points projected into kf's covisible
   // group; the earlier map's point survives, as in a loop correction.
-  adopt_matched_points(*into, *kf, match.matched);
+  adopt_matched_points(lock, *into, *kf, match.matched);
   std::vector<map::KeyFrame*> group = kf->covisibles_with_weight(1);
   group.insert(group.begin(), kf);
-  for (map::KeyFrame* k : group) ev.fused += fuse_points(*into, *k, match.loop_points, camera, 4.0, FuseKeep::Projected);
+  for (map::KeyFrame* k : group) ev.fused += fuse_points(lock, *into, *k, match.loop_points, camera, 4.0, FuseKeep::Projected);
 
   // Links across the seam, then the essential graph over both parts.
   EssentialGraphInput eg;
@@ -108,7 +113,7 @@ MapMergeEvent merge_maps(map::Map& from, const std::shared_ptr<map::Map>& into, 
     }
   }
   eg.loop_connections[kf].insert(other);
-  const EssentialGraphStats egs = optimize_essential_graph(*into, eg);
+  const EssentialGraphStats egs = optimize_essential_graph(lock, *into, eg);
   kf->add_loop_edge(other);
   other->add_loop_edge(kf);
   spdlog::info("map merge: map {} into map {} at keyframe {} (frame {}) / {} (frame {}): scale {:.3f}, {} keyframes "

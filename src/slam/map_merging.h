@@ -25,8 +25,8 @@ struct MapMoveCounts {
 // Moves every keyframe and point of `from` into `into`'s world: p_into = S_into_from * p_from,
 // keyframe poses follow (KeyFrame::move_to_world); keyframes enter into's database; from's
 // spanning tree hangs under into's root. `from` is left empty and marked merged into `into`.
-// Ids are unique across the maps of a run (map::Map::IdCounters). The caller holds both mutexes.
-MapMoveCounts move_map(map::Map& from, const std::shared_ptr<map::Map>& into, const Sim3& S_into_from);
+// Ids are unique across the maps of a run (map::Map::IdCounters). `lock` holds both maps.
+MapMoveCounts move_map(const map::TwoMapLock& lock, map::Map& from, const std::shared_ptr<map::Map>& into, const Sim3& S_into_from);
 
 struct MapMergeEvent {
   int from_map = -1, into_map = -1;
@@ -42,14 +42,14 @@ struct MapMergeEvent {
 // waiting for the next keyframes): each of `match.keyframe`'s best covisible keyframes, placed in
 // the earlier map's world by the match's Sim(3), must find at least min_matches of the earlier
 // map's points (match.loop_points) by projection. Returns how many do, of up to `n` checked.
-// The caller holds both mutexes.
-int confirm_in_covisible(const LoopMatch& match, const geometry::PinholeCamera& camera, size_t n, int min_matches);
+// `lock` holds both maps.
+int confirm_in_covisible(const map::TwoMapLock& lock, const LoopMatch& match, const geometry::PinholeCamera& camera, size_t n, int min_matches);
 
 // The whole merge for a verified match of into's keyframe `match.keyframe` with from's
 // `match.loop_keyframe` (match.S_c_w: the keyframe's pose in from's world): move_map, fusion
-// of the matched and projected points, links, essential graph. The caller holds both mutexes
-// and has paused local mapping.
-MapMergeEvent merge_maps(map::Map& from, const std::shared_ptr<map::Map>& into, const LoopMatch& match,
+// of the matched and projected points, links, essential graph. `lock` holds both maps; the
+// caller has paused local mapping.
+MapMergeEvent merge_maps(const map::TwoMapLock& lock, map::Map& from, const std::shared_ptr<map::Map>& into, const LoopMatch& match,
                          const geometry::PinholeCamera& camera);
 
 }  // namespace darkslam::slam

@@ -22,8 +22,9 @@ std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const
   return pred;
 }
 
-int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
+int fuse_points(const map::MapGuard& lock, map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
                 const geometry::PinholeCamera& camera, double radius, FuseKeep keep) {
+  map::expect_held(lock, map);
   const feature::FrameFeatures& f = kf.features();
   const SE3 T_c_w = kf.T_c_w();
   int fused = 0;
@@ -64,7 +65,9 @@ int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPoin
   return fused;
 }
 
-void adopt_matched_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& matched) {
+void adopt_matched_points(const map::MapGuard& lock, map::Map& map, map::KeyFrame& kf,
+                          const std::vector<map::MapPointPtr>& matched) {
+  map::expect_held(lock, map);
   for (size_t i = 0; i < kf.size() && i < matched.size(); ++i) {
     const map::MapPointPtr& other = matched[i];
     if (!other || other->bad()) continue;

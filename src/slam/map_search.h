@@ -1,6 +1,7 @@
 // Map-aware searches shared by tracking and local mapping: where a map point should appear in
 // a camera (ORB-SLAM2's isInFrustum), projection queries for the feature matchers, and point
-// fusion (ORBmatcher::Fuse). The caller holds the map mutex.
+// fusion (ORBmatcher::Fuse). Reading a point needs its map locked; the functions that change the
+// map take the lock (map::MapGuard).
 #pragma once
 
 #include <optional>
@@ -50,12 +51,12 @@ enum class FuseKeep { BetterObserved, Projected };
 // the predicted level (or the one below), descriptor distance <= TH_LOW and reprojection
 // chi-square below 5.991 sigma^2 either gets the point (new observation) or, if it already
 // has a point, the two are merged into one (`keep`). Returns merges+adds.
-int fuse_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
+int fuse_points(const map::MapGuard& lock, map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& points,
                 const geometry::PinholeCamera& camera, double radius = 3.0, FuseKeep keep = FuseKeep::BetterObserved);
 
 // Loop closing and map merging: keypoint i of `kf` takes matched[i], the other side's point,
 // where there is one. A point kf already had there is replaced by it (and leaves the map); an
 // empty keypoint gains it as an observation. The other side's point survives.
-void adopt_matched_points(map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& matched);
+void adopt_matched_points(const map::MapGuard& lock, map::Map& map, map::KeyFrame& kf, const std::vector<map::MapPointPtr>& matched);
 
 }  // namespace darkslam::slam

@@ -188,7 +188,7 @@ void add_loops_and_ba(io::OptionTable<O>& t) {
   t.push_back(io::choice_option<O>("DarkSLAM.ba.solver", DARKSLAM_FIELD(ba_solver),
                                    std::vector<std::pair<std::string, optimize::BaSolver>>{
                                        {"ceres", optimize::BaSolver::Ceres}, {"schur", optimize::BaSolver::Schur}},
-                                   "every bundle adjustment's solver: Ceres or our Schur-complement LM (less memory)"));
+                                   "every bundle adjustment's solver: our Schur-complement LM (faster, less memory; Ceres beyond 300 free poses) or Ceres"));
   t.push_back(io::integer_option<O>("DarkSLAM.finalBundleAdjustment", DARKSLAM_FIELD(final_ba_iterations), 0, kMany,
                                     "iterations of a global BA of every map when the run ends (0: none)"));
   t.push_back(io::flag_option<O>("DarkSLAM.refineFramePoses", DARKSLAM_FIELD(refine_frame_poses),

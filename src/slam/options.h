@@ -155,9 +155,11 @@ struct SlamOptions {
   // ever see local BAs. Not in localize-only runs (the loaded map stays as it is).
   int final_ba_iterations = 20;
   // The solver of every bundle adjustment (initial, local, loop closing's global, final):
-  // DarkSLAM.ba.solver: ceres (the reference) or schur (optimize/schur_bundle_adjuster.h: the
-  // same problem with a fraction of the memory).
-  optimize::BaSolver ba_solver = optimize::BaSolver::Ceres;
+  // DarkSLAM.ba.solver: schur (optimize/schur_bundle_adjuster.h: the same problem as Ceres,
+  // 3-5x faster local BA with a third of the memory; Ceres beyond 300 free poses) or ceres.
+  // Schur's CR medians were equal or higher on every fr1_rpy level and on kitti, slider and the
+  // rendered rooms, with better worst runs (docs/benchmarks.md, "Bundle adjustment without Ceres").
+  optimize::BaSolver ba_solver = optimize::BaSolver::Schur;
   // Final per-frame trajectory (DarkSLAM.refineFramePoses: 0|1): each tracked frame's pose,
   // recomposed from its reference keyframe, is refined once more at the end against the final
   // positions of the map points it matched (motion-only BA). Keeps up to

@@ -25,14 +25,15 @@ BowData compute_bow(const place::Vocabulary& vocabulary, const cv::Mat& descript
   return b;
 }
 
-std::vector<map::KeyFramePtr> relocalization_candidates(const map::Map& map, const place::BowVector& bow) {
+std::vector<map::KeyFramePtr> relocalization_candidates(const map::MapGuard& lock, const map::Map& map, const place::BowVector& bow) {
   place::QueryOptions q;
   q.min_common_words_ratio = 0.8;
-  return grouped_candidates(map, bow, q);
+  return grouped_candidates(lock, map, bow, q);
 }
 
-std::vector<map::KeyFramePtr> grouped_candidates(const map::Map& map, const place::BowVector& bow,
+std::vector<map::KeyFramePtr> grouped_candidates(const map::MapGuard& lock, const map::Map& map, const place::BowVector& bow,
                                                  const place::QueryOptions& q) {
+  map::expect_held(lock, map);
   std::vector<map::KeyFramePtr> out;
   const place::KeyframeDatabase* db = map.database();
   if (!db || bow.empty()) return out;

@@ -31,11 +31,11 @@ BowData compute_bow(const place::Vocabulary& vocabulary, const cv::Mat& descript
 // Keyframes of `map` similar to `bow` that pass `query` (e.g. sharing at least 80% of the best
 // one's common words), grouped with their 10 best covisible keyframes; the best keyframe of
 // every group whose accumulated score exceeds 75% of the best group's. Best first (ORB-SLAM2's
-// DetectRelocalizationCandidates / DetectLoopCandidates). The caller holds the map mutex.
-std::vector<map::KeyFramePtr> grouped_candidates(const map::Map& map, const place::BowVector& bow,
+// DetectRelocalizationCandidates / DetectLoopCandidates). `lock` holds `map`.
+std::vector<map::KeyFramePtr> grouped_candidates(const map::MapGuard& lock, const map::Map& map, const place::BowVector& bow,
                                                  const place::QueryOptions& query);
 
 // Relocalization: grouped_candidates() of keyframes sharing >= 80% of the best common words.
-std::vector<map::KeyFramePtr> relocalization_candidates(const map::Map& map, const place::BowVector& bow);
+std::vector<map::KeyFramePtr> relocalization_candidates(const map::MapGuard& lock, const map::Map& map, const place::BowVector& bow);
 
 }  // namespace darkslam::slam

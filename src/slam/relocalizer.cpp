@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cassert>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <set>
@@ -86,8 +87,10 @@ int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::
 
 }  // namespace
 
-RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::PinholeCamera &camera,
-                                const SlamOptions &options, const PoseCheck &check) {
+RelocalizationResult relocalize(const map::MapGuard &lock, Frame &frame, map::Map &map,
+                                const geometry::PinholeCamera &camera, const SlamOptions &options,
+                                const PoseCheck &check) {
+  map::expect_held(lock, map);
   RelocalizationResult res;
   const RelocalizationOptions &ro = options.relocalization;
   const size_t max_candidates = static_cast<size_t>(ro.max_candidates);
@@ -108,7 +111,7 @@ RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::Pin
     // ORB-SLAM2's candidates (the best of each covisibility group that scores
     // well), and then the keyframes with the best raw scores it may have
     // grouped away.
-    std::vector<map::KeyFramePtr> kfs = relocalization_candidates(map, frame.bow->bow);
+    std::vector<map::KeyFramePtr> kfs = relocalization_candidates(lock, map, frame.bow->bow);
     for (const auto &c : map.database()->query(frame.bow->bow, max_candidates)) {
       map::KeyFramePtr kf = map.keyframe(c.id);
       if (kf && !kf->bad() && std::find(kfs.begin(), kfs.end(), kf) == kfs.end()) kfs.push_back(kf);

@@ -27,9 +27,9 @@ struct RelocalizationResult {
 // Says why a relocalized pose cannot be right (empty: it can): MotionBound::check.
 using PoseCheck = std::function<std::string(const SE3& T_c_w)>;
 
-// The caller holds the map mutex. On success frame.T_c_w and frame.points are set. A candidate
-// whose pose `check` rejects is passed over for the next one.
-RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::PinholeCamera& camera,
+// `lock` holds `map`. On success frame.T_c_w and frame.points are set. A candidate whose pose
+// `check` rejects is passed over for the next one.
+RelocalizationResult relocalize(const map::MapGuard& lock, Frame& frame, map::Map& map, const geometry::PinholeCamera& camera,
                                 const SlamOptions& options, const PoseCheck& check = {});
 
 }  // namespace darkslam::slam

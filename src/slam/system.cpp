@@ -124,13 +124,13 @@ void System::final_bundle_adjustment() {
   for (const auto& m : tracking_->maps()) {
     if (std::find(ids.begin(), ids.end(), m->id()) == ids.end()) continue;
     Stopwatch clock;
-    std::lock_guard lock(m->mutex());  // the threads are stopped: nothing else holds it
-    GlobalBaProblem problem = global_ba_snapshot(*m);
+    const map::MapLock lock(*m);  // the threads are stopped: nothing else holds it
+    GlobalBaProblem problem = global_ba_snapshot(lock, *m);
     if (problem.keyframes.size() < 3) continue;
     spdlog::info("final global bundle adjustment of map {}: {} keyframes, {} points, up to {} iterations", m->id(),
                  problem.keyframes.size(), problem.points.size(), options_.final_ba_iterations);
     global_ba_solve(problem, intrinsics, options_.final_ba_iterations, nullptr, options_.ba_solver);
-    global_ba_merge(*m, problem);
+    global_ba_merge(lock, *m, problem);
     ++final_ba_.maps;
     final_ba_.keyframes += problem.keyframes.size();
     final_ba_.points += problem.points.size();
@@ -197,7 +197,7 @@ SE3 System::final_pose(const TrackedFrame& f, bool refine) const {
   SE3 T_c_w;
   const MapNow now = map_now(f.map);
   {
-    std::lock_guard lock(now.map->mutex());
+    const map::MapLock lock(*now.map);
     T_c_w = pose_from_reference(*f.reference, SE3(f.T_c_r.quat(), f.T_c_r.translation() * now.scale));
     if (!refine || f.matches.count < kMinMatches) return T_c_w;
     const auto& inv_sigma2 = extractor_.levels().inv_sigma2;
@@ -247,7 +247,7 @@ io::Trajectory System::keyframe_trajectory(std::optional<int> map_id) const {
   io::Trajectory t;
   for (const auto& m : tracking_->maps()) {
     if (m->id() != id) continue;
-    std::lock_guard lock(m->mutex());
+    const map::MapLock lock(*m);
     for (const auto& [kf_id, kf] : m->keyframes()) {
       if (!kf->bad()) t.push_back({kf->t_ns(), kf->T_w_c()});
     }
@@ -258,7 +258,7 @@ io::Trajectory System::keyframe_trajectory(std::optional<int> map_id) const {
 
 MapSummary System::current_map() const {
   const auto& m = tracking_->map();
-  std::lock_guard lock(m->mutex());
+  const map::MapLock lock(*m);
   return {m->id(), m->n_keyframes(), m->n_points()};
 }
 
@@ -267,7 +267,7 @@ std::vector<MapPointView> System::map_points(std::optional<int> map_id) const {
   std::vector<MapPointView> points;
   for (const auto& m : tracking_->maps()) {
     if (m->id() != id) continue;
-    std::lock_guard lock(m->mutex());
+    const map::MapLock lock(*m);
     for (const auto& [point_id, p] : m->points()) {
       if (!p->bad()) points.push_back({point_id, p->position(), p->n_observations()});
     }

@@ -1,5 +1,6 @@
 #include "slam/tracking.h"
 
+#include <cassert>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -72,8 +73,8 @@ bool Tracking::return_to_lost_map(Frame& frame, TrackOutcome& out) {
   ensure_bow(frame);
   RelocalizationResult reloc;
   {
-    std::lock_guard lock(lost_map_->mutex());
-    reloc = relocalize(frame, *lost_map_, camera_, options_, reachable(*lost_map_, frame));
+    const map::MapLock lock(*lost_map_);
+    reloc = relocalize(lock, frame, *lost_map_, camera_, options_, reachable(*lost_map_, frame));
   }
   if (!reloc.ok) return false;
   // The new map holds nothing yet: give it up and continue in the lost one (kept in
@@ -147,12 +148,12 @@ TrackOutcome Tracking::track(Frame frame) {
     RelocalizationResult reloc;
     ensure_bow(frame);
     {
-      std::lock_guard lock(map_->mutex());
+      const map::MapLock lock(*map_);
       // A young map of 5 keyframes or fewer is rather started again (ORB-SLAM2 resets); a
       // loaded map is relocalized in whatever its size.
       const size_t small = static_cast<size_t>(options_.search.small_map_keyframes);
       if ((options_.relocalize && map_->n_keyframes() > small) || map_ == loaded_map_) {
-        reloc = relocalize(frame, *map_, camera_, options_, reachable(*map_, frame));
+        reloc = relocalize(lock, frame, *map_, camera_, options_, reachable(*map_, frame));
       }
     }
     if (reloc.ok) {
@@ -191,15 +192,22 @@ TrackOutcome Tracking::track(Frame frame) {
 
   bool ok = relocalized_now;
   if (!ok) {
-    std::lock_guard lock(map_->mutex());
-    update_last_frame();
-    frame.reference_keyframe = reference_kf_;
-    if (velocity_) ok = track_with_motion_model(frame, *velocity_);
-    if (!ok) ok = track_reference_keyframe(frame);
+    LastFrameView view;
+    {
+      const map::MapLock lock(*map_);
+      update_last_frame(lock);
+      frame.reference_keyframe = reference_kf_;
+      view = last_frame_view(lock);
+    }
+    if (velocity_) ok = track_with_motion_model(view, frame, *velocity_);
+    if (!ok) {
+      const map::MapLock lock(*map_);
+      ok = track_reference_keyframe(lock, frame);
+    }
     // Right after a relocalization there is no velocity, and the reference keyframe may be far
     // from the view: the last pose itself is the prediction (a camera that stopped).
     if (!ok && !velocity_ && last_frame_.T_c_w && last_frame_.index + 1 == frame.index) {
-      ok = track_with_motion_model(frame, SE3());
+      ok = track_with_motion_model(view, frame, SE3());
     }
   }
   int inliers = 0;
@@ -254,11 +262,12 @@ TrackOutcome Tracking::track(Frame frame) {
 
 void Tracking::observe_motion(const Frame& frame) {
   if (!frame.reference_keyframe || !frame.T_c_w) return;
-  std::lock_guard lock(map_->mutex());  // the keyframe's pose is local mapping's too
+  const map::MapLock lock(*map_);  // the keyframe's pose is local mapping's too
   motion_bound_.observe(map_->id(), frame.reference_keyframe, *frame.T_c_w, frame.t_ns);
 }
 
-void Tracking::update_last_frame() {
+void Tracking::update_last_frame(const map::MapGuard& lock) {
+  map::expect_held(lock, *map_);
   if (last_frame_.T_c_w && last_frame_.reference_keyframe) {
     last_frame_.T_c_w = pose_from_reference(*last_frame_.reference_keyframe, last_T_c_r_);
   }
@@ -268,7 +277,7 @@ void Tracking::update_last_frame() {
 }
 
 void Tracking::remember_reference(Frame& frame, TrackOutcome& out) {
-  std::lock_guard lock(map_->mutex());
+  const map::MapLock lock(*map_);
   if (reference_kf_) frame.reference_keyframe = reference_kf_;
   if (!frame.reference_keyframe || !frame.T_c_w) return;
   last_T_c_r_ = *frame.T_c_w * frame.reference_keyframe->T_c_w().inverse();
@@ -323,7 +332,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   set_keyframe_bow(*kf1, frame);
   std::vector<map::MapPointPtr> points;
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     for (size_t k = 0; k < init.pairs.size(); ++k) {
       if (!init.two_view.triangulated[k]) continue;
       const auto [i1, i2] = init.pairs[k];
@@ -373,7 +382,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   const double s = 1.0 / median_depth;
   kf1->set_pose(SE3(kf1->T_c_w().quat(), kf1->T_c_w().translation() * s));
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     for (auto& p : points) {
       p->set_position(p->position() * s);
       p->update_normal_and_depth();
@@ -390,7 +399,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   last_kf_ = kf1;
   last_kf_frame_ = frame.index;
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     local_kfs_ = {kf0, kf1};
     local_points_ = points;
   }
@@ -399,19 +408,23 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   return true;
 }
 
-int Tracking::optimize_and_discard(Frame& frame, bool map_locked) {
+std::vector<optimize::PoseObservation> Tracking::pose_observations(const map::MapGuard& lock, const Frame& frame,
+                                                                  std::vector<size_t>& index) const {
+  map::expect_held(lock, *map_);  // point positions are written by local mapping
   std::vector<optimize::PoseObservation> obs;
-  std::vector<size_t> index;
+  index.clear();
   const auto& f = *frame.features;
-  std::unique_lock lock(map_->mutex(), std::defer_lock);
-  if (!map_locked) lock.lock();  // point positions are written by local mapping
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& p = frame.points[i];
     if (!p || p->bad()) continue;
     obs.push_back({p->position(), f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
     index.push_back(i);
   }
-  if (lock.owns_lock()) lock.unlock();
+  return obs;
+}
+
+int Tracking::solve_pose(Frame& frame, const std::vector<optimize::PoseObservation>& obs,
+                         const std::vector<size_t>& index) const {
   SE3 T = *frame.T_c_w;
   const auto r = optimize::optimize_pose(T, obs, intrinsics(camera_));
   frame.T_c_w = T;
@@ -419,36 +432,67 @@ int Tracking::optimize_and_discard(Frame& frame, bool map_locked) {
   return r.n_inliers;
 }
 
-void Tracking::project_last_frame(const SE3& T_c_w, std::vector<feature::ProjectionQuery>& queries,
-                                  std::vector<map::MapPointPtr>& points) const {
-  queries.clear();
-  points.clear();
+int Tracking::optimize_and_discard(const map::MapGuard& lock, Frame& frame) {
+  std::vector<size_t> index;
+  const auto obs = pose_observations(lock, frame, index);
+  return solve_pose(frame, obs, index);
+}
+
+int Tracking::optimize_and_discard(Frame& frame) {
+  std::vector<size_t> index;
+  std::vector<optimize::PoseObservation> obs;
+  {
+    const map::MapLock lock(*map_);
+    obs = pose_observations(lock, frame, index);
+  }
+  return solve_pose(frame, obs, index);
+}
+
+Tracking::LastFrameView Tracking::last_frame_view(const map::MapGuard& lock) const {
+  map::expect_held(lock, *map_);
+  LastFrameView v;
+  if (!last_frame_.features) return v;
   const auto& lf = *last_frame_.features;
   for (size_t i = 0; i < last_frame_.size(); ++i) {
     const auto& p = last_frame_.points[i];
     if (!p || p->bad() || last_frame_.outlier[i]) continue;
-    const Vec3 p_c = T_c_w * p->position();
-    if (p_c.z() <= 0) continue;
-    feature::ProjectionQuery q;
-    q.px = camera_.project_undistorted(p_c);
-    q.level = lf.level(static_cast<int>(i));
-    q.descriptor = p->descriptor().data();
-    q.angle_deg = lf.angle(static_cast<int>(i));
-    queries.push_back(q);
-    points.push_back(p);
+    v.points.push_back(p);
+    v.p_w.push_back(p->position());
+    v.descriptors.push_back(p->descriptor());
+    v.levels.push_back(lf.level(static_cast<int>(i)));
+    v.angles_deg.push_back(lf.angle(static_cast<int>(i)));
   }
+  return v;
 }
 
-int Tracking::search_from(Frame& frame, const SE3& T_c_w, const feature::ProjectionSearchOptions& so, bool widen) {
+int Tracking::search_from(const LastFrameView& view, Frame& frame, const SE3& T_c_w,
+                          const feature::ProjectionSearchOptions& so, bool widen) {
   frame.T_c_w = T_c_w;
   frame.clear_matches();
   std::vector<feature::ProjectionQuery> queries;
-  std::vector<map::MapPointPtr> points;
-  project_last_frame(T_c_w, queries, points);
+  std::vector<size_t> from;  // view index of each query
+  for (size_t k = 0; k < view.points.size(); ++k) {
+    const Vec3 p_c = T_c_w * view.p_w[k];
+    if (p_c.z() <= 0) continue;
+    feature::ProjectionQuery q;
+    q.px = camera_.project_undistorted(p_c);
+    q.level = view.levels[k];
+    q.descriptor = view.descriptors[k].data();
+    q.angle_deg = view.angles_deg[k];
+    queries.push_back(q);
+    from.push_back(k);
+  }
+  std::vector<const Vec3*> p_w(frame.size(), nullptr);  // per keypoint: its match's position
   auto assign = [&](const std::vector<int>& m) {
     int n = 0;
-    for (size_t k = 0; k < m.size(); ++k)
-      if (m[k] >= 0) frame.points[static_cast<size_t>(m[k])] = points[k], ++n;
+    std::fill(p_w.begin(), p_w.end(), nullptr);
+    for (size_t k = 0; k < m.size(); ++k) {
+      if (m[k] < 0) continue;
+      const auto i = static_cast<size_t>(m[k]);
+      frame.points[i] = view.points[from[k]];
+      p_w[i] = &view.p_w[from[k]];
+      ++n;
+    }
     return n;
   };
   int n = assign(feature::search_by_projection(queries, *frame.features, so));
@@ -463,14 +507,23 @@ int Tracking::search_from(Frame& frame, const SE3& T_c_w, const feature::Project
     spdlog::debug("frame {}: motion model found {} matches of {} projected points", frame.index, n, queries.size());
     return 0;
   }
-  const int inliers = optimize_and_discard(frame, true);
+  // The pose from the view's positions: no lock while it is solved.
+  std::vector<optimize::PoseObservation> obs;
+  std::vector<size_t> index;
+  const auto& f = *frame.features;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    if (!p_w[i]) continue;
+    obs.push_back({*p_w[i], f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
+    index.push_back(i);
+  }
+  const int inliers = solve_pose(frame, obs, index);
   for (size_t i = 0; i < frame.size(); ++i)
     if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
   spdlog::debug("frame {}: motion model {} matches, {} inliers", frame.index, n, inliers);
   return inliers;
 }
 
-bool Tracking::track_with_motion_model(Frame& frame, const SE3& velocity) {
+bool Tracking::track_with_motion_model(const LastFrameView& view, Frame& frame, const SE3& velocity) {
   const SE3 predicted = velocity * *last_frame_.T_c_w;
   feature::ProjectionSearchOptions so;
   so.radius = options_.search.motion_radius_px;  // ORB-SLAM2's monocular 15 px (30 when it finds too few)
@@ -490,17 +543,17 @@ bool Tracking::track_with_motion_model(Frame& frame, const SE3& velocity) {
     wide.radius = options_.motion_wide_radius_px;
     wide.nn_ratio = options_.search.wide_nn_ratio;
     wide.distinct_sigmas = options_.search.wide_distinct_sigmas;
-    const int wide_inliers = search_from(frame, predicted, wide, false);
+    const int wide_inliers = search_from(view, frame, predicted, wide, false);
     spdlog::debug("frame {}: {} inliers from unambiguous wide matches", frame.index, wide_inliers);
     if (wide_inliers >= options_.min_inliers_tracking) start = *frame.T_c_w, corrected = true;
   }
-  int inliers = search_from(frame, start, so, true);
+  int inliers = search_from(view, frame, start, so, true);
   // A wrong correction must not lose a frame that constant velocity would have tracked.
-  if (inliers < options_.min_inliers_motion && corrected) inliers = search_from(frame, predicted, so, true);
+  if (inliers < options_.min_inliers_motion && corrected) inliers = search_from(view, frame, predicted, so, true);
   return inliers >= options_.min_inliers_motion;
 }
 
-bool Tracking::track_reference_keyframe(Frame& frame) {
+bool Tracking::track_reference_keyframe(const map::MapGuard& lock, Frame& frame) {
   if (!reference_kf_ || reference_kf_->bad()) return false;
   frame.clear_matches();
   const auto& kf = *reference_kf_;
@@ -525,13 +578,14 @@ bool Tracking::track_reference_keyframe(Frame& frame) {
   if (static_cast<int>(matches.size()) < options_.search.reference_min_matches) return false;
   for (const auto& m : matches) frame.points[static_cast<size_t>(m.i2)] = kf.point(static_cast<size_t>(m.i1));
   frame.T_c_w = *last_frame_.T_c_w;
-  const int inliers = optimize_and_discard(frame, true);
+  const int inliers = optimize_and_discard(lock, frame);
   for (size_t i = 0; i < frame.size(); ++i)
     if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
   return inliers >= options_.min_inliers_motion;
 }
 
-void Tracking::update_local_map(const Frame& frame) {
+void Tracking::update_local_map(const map::MapGuard& lock, const Frame& frame) {
+  map::expect_held(lock, *map_);
   // Local keyframes: those that see the frame's points, plus their best neighbours, children
   // and parents (ORB-SLAM2's UpdateLocalKeyFrames), at most DarkSLAM.tracking.localKeyframes.
   map::KeyFrameMap<int> counter;
@@ -574,7 +628,8 @@ void Tracking::update_local_map(const Frame& frame) {
   }
 }
 
-int Tracking::search_local_points(Frame& frame, int& in_view) {
+int Tracking::search_local_points(const map::MapGuard& lock, Frame& frame, int& in_view) {
+  map::expect_held(lock, *map_);
   std::vector<uint8_t> taken(frame.size(), 0);
   std::set<const map::MapPoint*> matched;
   for (size_t i = 0; i < frame.size(); ++i) {
@@ -612,14 +667,14 @@ int Tracking::search_local_points(Frame& frame, int& in_view) {
 bool Tracking::track_local_map(Frame& frame, int& inliers, double& match_share) {
   int found = 0, in_view = 0;
   {
-    std::lock_guard lock(map_->mutex());
-    update_local_map(frame);
-    found = search_local_points(frame, in_view);
+    const map::MapLock lock(*map_);
+    update_local_map(lock, frame);
+    found = search_local_points(lock, frame, in_view);
   }
-  inliers = optimize_and_discard(frame, false);
+  inliers = optimize_and_discard(frame);
   spdlog::debug("frame {}: local map {} kfs {} points ({} in view), {} new matches, {} inliers", frame.index,
                 local_kfs_.size(), local_points_.size(), in_view, found, inliers);
-  std::lock_guard lock(map_->mutex());
+  const map::MapLock lock(*map_);
   inliers = 0;
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& p = frame.points[i];
@@ -635,7 +690,7 @@ bool Tracking::track_local_map(Frame& frame, int& inliers, double& match_share) 
 }
 
 bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
-  std::lock_guard lock(map_->mutex());
+  const map::MapLock lock(*map_);
   const size_t n_kfs = map_->n_keyframes();
   const size_t max_frames_reloc = static_cast<size_t>(options_.frame_rate_hz);
   if (last_reloc_frame_ && frame.index < *last_reloc_frame_ + max_frames_reloc && n_kfs > max_frames_reloc) return false;
@@ -656,7 +711,7 @@ bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
 void Tracking::create_keyframe(Frame& frame) {
   map::KeyFramePtr kf;
   {
-    std::lock_guard lock(map_->mutex());
+    const map::MapLock lock(*map_);
     kf = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), frame.index, frame.t_ns, frame.features, *frame.T_c_w);
     for (size_t i = 0; i < frame.size(); ++i)
       if (frame.points[i] && !frame.outlier[i] && !frame.points[i]->bad()) kf->set_point(i, frame.points[i]);

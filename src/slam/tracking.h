@@ -17,6 +17,7 @@
 #include "geometry/camera.h"
 #include "io/state_log.h"
 #include "map/map.h"
+#include "optimize/pose_optimizer.h"
 #include "place/vocabulary.h"
 #include "slam/frame.h"
 #include "slam/initializer.h"
@@ -74,15 +75,23 @@ class Tracking {
  private:
   bool initialize(Frame& frame, TrackOutcome& out);
   bool create_initial_map(Frame& frame, const InitializationResult& init, std::string& why);
-  // Projects the last frame's points with the pose velocity * T_last_w.
-  bool track_with_motion_model(Frame& frame, const SE3& velocity);
-  // The last frame's points projected with T_c_w as projection-search queries.
-  void project_last_frame(const SE3& T_c_w, std::vector<feature::ProjectionQuery>& queries,
-                          std::vector<map::MapPointPtr>& points) const;
+  // The last frame's points as the motion model needs them (position, descriptor, keypoint level
+  // and angle), copied under the map lock so that its searches and pose solves run without it.
+  struct LastFrameView {
+    std::vector<map::MapPointPtr> points;
+    std::vector<Vec3> p_w;
+    std::vector<map::Descriptor> descriptors;
+    std::vector<int> levels;
+    std::vector<float> angles_deg;
+  };
+  LastFrameView last_frame_view(const map::MapGuard& lock) const;
+  // Projects the last frame's points with the pose velocity * T_last_w (no lock: on the view).
+  bool track_with_motion_model(const LastFrameView& view, Frame& frame, const SE3& velocity);
   // Projection search of the last frame's points from T_c_w (twice the radius when it finds too
   // few and `widen`), then the pose optimized on the matches; returns the inliers (0: too few).
-  int search_from(Frame& frame, const SE3& T_c_w, const feature::ProjectionSearchOptions& so, bool widen);
-  bool track_reference_keyframe(Frame& frame);
+  int search_from(const LastFrameView& view, Frame& frame, const SE3& T_c_w, const feature::ProjectionSearchOptions& so,
+                  bool widen);
+  bool track_reference_keyframe(const map::MapGuard& lock, Frame& frame);
   // match_share: inliers over the local-map points predicted in view.
   bool track_local_map(Frame& frame, int& inliers, double& match_share);
   // A relocalization must match the local map about as well as tracking did: a place that only
@@ -92,10 +101,17 @@ class Tracking {
   void remember_match_share(double match_share);
   // Undoes a relocalization the local map did not confirm (back to lost, or to the new map).
   void abandon_relocalization(const Frame& frame, const std::string& why, TrackOutcome& out);
-  void update_local_map(const Frame& frame);
+  void update_local_map(const map::MapGuard& lock, const Frame& frame);
   // Matches local-map points by projection; in_view: the points predicted in view (matched or not).
-  int search_local_points(Frame& frame, int& in_view);
-  int optimize_and_discard(Frame& frame, bool map_locked);
+  int search_local_points(const map::MapGuard& lock, Frame& frame, int& in_view);
+  // Motion-only BA of the frame's matches; outliers flagged. With `lock`, under the caller's lock;
+  // without, the map is locked only to read the points' positions.
+  int optimize_and_discard(const map::MapGuard& lock, Frame& frame);
+  int optimize_and_discard(Frame& frame);
+  // The frame's matched points as pose observations (index: their keypoints).
+  std::vector<optimize::PoseObservation> pose_observations(const map::MapGuard& lock, const Frame& frame,
+                                                           std::vector<size_t>& index) const;
+  int solve_pose(Frame& frame, const std::vector<optimize::PoseObservation>& obs, const std::vector<size_t>& index) const;
   bool need_new_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);
   // Hands keyframes to local mapping.
@@ -110,8 +126,7 @@ class Tracking {
   PoseCheck reachable(const map::Map& m, const Frame& frame) const;
   // Before tracking a frame: the last frame's pose from its reference keyframe (which loop
   // closing or bundle adjustment may have moved), its fused points by their replacements.
-  // The caller holds the map mutex.
-  void update_last_frame();
+  void update_last_frame(const map::MapGuard& lock);
   // After tracking: the frame's reference keyframe and pose relative to it, into `out`.
   void remember_reference(Frame& frame, TrackOutcome& out);
   // A tracked frame whose place is confirmed, for the motion bound.

@@ -178,8 +178,8 @@ struct Fixture {
   place::Vocabulary vocabulary = small_vocabulary(7);
   std::shared_ptr<Map> map = make_map(camera, 11);
   std::vector<uint8_t> bytes() {
-    std::lock_guard lock(map->mutex());
-    return serialize_map(*map, camera, &vocabulary);
+    const MapLock lock(*map);
+    return serialize_map(lock, *map, camera, &vocabulary);
   }
   MapLoadOptions options() const {
     MapLoadOptions o;
@@ -228,8 +228,8 @@ TEST(MapIo, RoundTripKeepsEveryField) {
   const auto same_id = deserialize_map(bytes, "test", f.camera, o);
   std::vector<uint8_t> again;
   {
-    std::lock_guard lock(same_id->mutex());
-    again = serialize_map(*same_id, f.camera, &f.vocabulary);
+    const MapLock lock(*same_id);
+    again = serialize_map(lock, *same_id, f.camera, &f.vocabulary);
   }
   EXPECT_TRUE(again == bytes);
 }

@@ -144,7 +144,10 @@ TEST(MapMerging, RecoversAKnownSim3AndMovesTheMap) {
 
   // Merge A (the earlier map) into B (the current one): A's world moves by S_B_A.
   const size_t points_before = a.map->n_points() + b.map->n_points();
-  const slam::MapMergeEvent ev = slam::merge_maps(*a.map, b.map, match, test_camera());
+  const slam::MapMergeEvent ev = [&] {
+    const map::TwoMapLock lock(*a.map, *b.map);
+    return slam::merge_maps(lock, *a.map, b.map, match, test_camera());
+  }();
   EXPECT_NEAR(ev.scale / S_B_A.scale(), 1.0, 0.01);
   EXPECT_EQ(ev.moved.keyframes, 4u);
   EXPECT_EQ(a.map->n_keyframes(), 0u);

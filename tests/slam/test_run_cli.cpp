@@ -460,7 +460,7 @@ TEST(RunCli, StartUpLogShowsTheValuesInUse) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* s : {"] info DarkSLAM.init: featuresFactor 2, minKeypoints 77,", "ransacIterations 123,",
                         "minInliersMotion 10,", "lostSecondsBeforeNewMap 0.75, relocalize 0,", "vocabulary none,",
-                        "DarkSLAM.ba: solver ceres", "command line: seed 0, mapping threaded"}) {
+                        "DarkSLAM.ba: solver schur", "command line: seed 0, mapping threaded"}) {
     EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
   }
   const auto bound = tum_settings_with(dir / "b.yaml",
