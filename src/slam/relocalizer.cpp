@@ -87,19 +87,26 @@ int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::
 
 }  // namespace
 
-RelocalizationResult relocalize(const map::MapGuard &lock, Frame &frame, map::Map &map,
-                                const geometry::PinholeCamera &camera, const SlamOptions &options,
-                                const PoseCheck &check) {
-  map::expect_held(lock, map);
-  RelocalizationResult res;
-  const RelocalizationOptions &ro = options.relocalization;
-  const size_t max_candidates = static_cast<size_t>(ro.max_candidates);
-  // Score keyframes by descriptor matches to their map points.
-  struct Candidate {
-    map::KeyFramePtr kf;
-    std::vector<feature::Match> matches;
-  };
+namespace {
+
+struct Candidate {
+  map::KeyFramePtr kf;
+  std::vector<feature::Match> matches;
+  // Its matches as PnP input, copied under the lock: map points and frame keypoints.
+  std::vector<cv::Point3f> obj;
+  std::vector<cv::Point2f> img;
+  std::vector<std::pair<size_t, map::MapPointPtr>> pairs;
+  // The PnP RANSAC's answer, found without the lock.
+  bool found = false;
+  cv::Mat rvec, tvec;
+  std::vector<int> inliers;
+};
+
+// Keyframes that share enough descriptor matches with the frame, with their matches.
+std::vector<Candidate> find_candidates(const map::MapGuard &lock, const Frame &frame, const map::Map &map,
+                                       const RelocalizationOptions &ro) {
   std::vector<Candidate> candidates;
+  const size_t max_candidates = static_cast<size_t>(ro.max_candidates);
   feature::GroupMatchOptions go;
   go.nn_ratio = ro.nn_ratio;
   auto usable_points = [](const map::KeyFrame &kf) {
@@ -121,7 +128,12 @@ RelocalizationResult relocalize(const map::MapGuard &lock, Frame &frame, map::Ma
       const auto usable = usable_points(*kf);
       auto m = feature::match_by_groups(kf->features(), kf->bow_groups(), *frame.features, frame.bow->groups, go,
                                         &usable, nullptr);
-      if (static_cast<int>(m.size()) >= ro.min_candidate_matches) candidates.push_back({kf, std::move(m)});
+      if (static_cast<int>(m.size()) >= ro.min_candidate_matches) {
+        Candidate c;
+        c.kf = kf;
+        c.matches = std::move(m);
+        candidates.push_back(std::move(c));
+      }
     }
   } else {
     feature::FeatureGroups g2;
@@ -134,66 +146,100 @@ RelocalizationResult relocalize(const map::MapGuard &lock, Frame &frame, map::Ma
         if (usable[i]) g1[0].push_back(static_cast<int>(i));
       if (g1.empty()) continue;
       auto m = feature::match_by_groups(kf->features(), g1, *frame.features, g2, go, &usable, nullptr);
-      if (static_cast<int>(m.size()) >= ro.min_candidate_matches) candidates.push_back({kf, std::move(m)});
+      if (static_cast<int>(m.size()) >= ro.min_candidate_matches) {
+        Candidate c;
+        c.kf = kf;
+        c.matches = std::move(m);
+        candidates.push_back(std::move(c));
+      }
     }
     std::sort(candidates.begin(), candidates.end(),
               [](const auto &a, const auto &b) { return a.matches.size() > b.matches.size(); });
     if (candidates.size() > max_candidates) candidates.resize(max_candidates);
   }
-  if (candidates.empty()) {
-    res.note = "relocalization: no keyframe shares enough matches";
-    return res;
-  }
-  cv::Mat K;
-  cv::eigen2cv(camera.K(), K);
-  std::string rejected;
-  for (const auto &c : candidates) {
-    std::vector<cv::Point3f> obj;
-    std::vector<cv::Point2f> img;
-    std::vector<std::pair<size_t, map::MapPointPtr>> pairs;
+  for (Candidate &c : candidates) {
     for (const auto &m : c.matches) {
       const auto &p = c.kf->point(static_cast<size_t>(m.i1));
       const Vec3 &X = p->position();
       const Vec2 &x = frame.features->undistorted_px[static_cast<size_t>(m.i2)];
-      obj.emplace_back(static_cast<float>(X.x()), static_cast<float>(X.y()), static_cast<float>(X.z()));
-      img.emplace_back(static_cast<float>(x.x()), static_cast<float>(x.y()));
-      pairs.emplace_back(static_cast<size_t>(m.i2), p);
+      c.obj.emplace_back(static_cast<float>(X.x()), static_cast<float>(X.y()), static_cast<float>(X.z()));
+      c.img.emplace_back(static_cast<float>(x.x()), static_cast<float>(x.y()));
+      c.pairs.emplace_back(static_cast<size_t>(m.i2), p);
     }
-    cv::Mat rvec, tvec;
-    std::vector<int> inliers;
-    cv::setRNGSeed(static_cast<int>(options.seed));
-    const bool found =
-        cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, ro.pnp_iterations,
-                           static_cast<float>(ro.pnp_error_px), ro.pnp_confidence, inliers, cv::SOLVEPNP_EPNP);
-    if (!found || static_cast<int>(inliers.size()) < ro.pnp_min_inliers) continue;
-    frame.clear_matches();
-    frame.T_c_w = geometry::se3_from_rvec_tvec(rvec, tvec);
-    for (int k : inliers) frame.points[pairs[static_cast<size_t>(k)].first] = pairs[static_cast<size_t>(k)].second;
-    int n = optimize(frame, camera);
-    if (n < ro.pnp_min_inliers) continue;
-    const int need = ro.min_inliers;
-    if (n < need) {
-      if (n + guided_search(frame, *c.kf, camera, ro.guided_radius_px, ro.guided_max_distance, ro.covisibles) >= need)
+  }
+  return candidates;
+}
+
+// EPnP RANSAC of every candidate, seeded per candidate (the same answer as one at a time).
+void solve_pnp(std::vector<Candidate> &candidates, const geometry::PinholeCamera &camera,
+               const RelocalizationOptions &ro, uint64_t seed) {
+  cv::Mat K;
+  cv::eigen2cv(camera.K(), K);
+  for (Candidate &c : candidates) {
+    cv::setRNGSeed(static_cast<int>(seed));
+    c.found = cv::solvePnPRansac(c.obj, c.img, K, cv::noArray(), c.rvec, c.tvec, false, ro.pnp_iterations,
+                                 static_cast<float>(ro.pnp_error_px), ro.pnp_confidence, c.inliers,
+                                 cv::SOLVEPNP_EPNP) &&
+              static_cast<int>(c.inliers.size()) >= ro.pnp_min_inliers;
+  }
+}
+
+// The candidate's RANSAC pose refined by pose optimization and guided searches; its inliers (0:
+// not enough after RANSAC). Under the lock.
+int refine(const map::MapGuard &lock, Frame &frame, const map::Map &map, const Candidate &c,
+           const geometry::PinholeCamera &camera, const RelocalizationOptions &ro) {
+  map::expect_held(lock, map);
+  frame.clear_matches();
+  frame.T_c_w = geometry::se3_from_rvec_tvec(c.rvec, c.tvec);
+  for (int k : c.inliers) frame.points[c.pairs[static_cast<size_t>(k)].first] = c.pairs[static_cast<size_t>(k)].second;
+  int n = optimize(frame, camera);
+  if (n < ro.pnp_min_inliers) return 0;
+  const int need = ro.min_inliers;
+  if (n < need) {
+    if (n + guided_search(frame, *c.kf, camera, ro.guided_radius_px, ro.guided_max_distance, ro.covisibles) >= need)
+      n = optimize(frame, camera);
+    if (n > ro.fine_min_inliers && n < need) {
+      if (n + guided_search(frame, *c.kf, camera, ro.fine_radius_px, ro.fine_max_distance, ro.covisibles) >= need)
         n = optimize(frame, camera);
-      if (n > ro.fine_min_inliers && n < need) {
-        if (n + guided_search(frame, *c.kf, camera, ro.fine_radius_px, ro.fine_max_distance, ro.covisibles) >= need)
-          n = optimize(frame, camera);
-      }
     }
-    if (n >= need && check) {
-      if (std::string why = check(*frame.T_c_w); !why.empty()) {
+  }
+  return n;
+}
+
+}  // namespace
+
+RelocalizationResult relocalize(Frame &frame, map::Map &map, const geometry::PinholeCamera &camera,
+                                const SlamOptions &options, const PoseCheck &check) {
+  RelocalizationResult res;
+  const RelocalizationOptions &ro = options.relocalization;
+  std::vector<Candidate> candidates;
+  {
+    const map::MapLock lock(map);
+    candidates = find_candidates(lock, frame, map, ro);
+  }
+  if (candidates.empty()) {
+    res.note = "relocalization: no keyframe shares enough matches";
+    return res;
+  }
+  solve_pnp(candidates, camera, ro, options.seed);  // without the lock: copies only
+  std::string rejected;
+  const map::MapLock lock(map);
+  for (const Candidate &c : candidates) {
+    if (!c.found || c.kf->bad()) continue;  // (culled while the lock was free)
+    const int n = refine(lock, frame, map, c, camera, ro);
+    if (n < ro.min_inliers) continue;
+    if (check) {
+      if (std::string why = check(lock, *frame.T_c_w); !why.empty()) {
         rejected += fmt::format("; keyframe {} ({} inliers) rejected: {}", c.kf->id(), n, why);
         continue;
       }
     }
-    if (n >= need) {
-      res.ok = true;
-      res.keyframe = c.kf;
-      res.inliers = n;
-      res.note = fmt::format("relocalized against keyframe {} with {} inliers", c.kf->id(), n);
-      std::fill(frame.outlier.begin(), frame.outlier.end(), false);
-      return res;
-    }
+    res.ok = true;
+    res.keyframe = c.kf;
+    res.inliers = n;
+    res.note = fmt::format("relocalized against keyframe {} with {} inliers", c.kf->id(), n);
+    std::fill(frame.outlier.begin(), frame.outlier.end(), false);
+    return res;
   }
   frame.clear_matches();
   res.note = fmt::format("relocalization failed ({} candidates){}", candidates.size(), rejected);

@@ -24,12 +24,14 @@ struct RelocalizationResult {
   std::string note;
 };
 
-// Says why a relocalized pose cannot be right (empty: it can): MotionBound::check.
-using PoseCheck = std::function<std::string(const SE3& T_c_w)>;
+// Says why a relocalized pose cannot be right (empty: it can): MotionBound::check. Called
+// with the map locked.
+using PoseCheck = std::function<std::string(const map::MapGuard& lock, const SE3& T_c_w)>;
 
-// `lock` holds `map`. On success frame.T_c_w and frame.points are set. A candidate whose pose
-// `check` rejects is passed over for the next one.
-RelocalizationResult relocalize(const map::MapGuard& lock, Frame& frame, map::Map& map, const geometry::PinholeCamera& camera,
+// On success frame.T_c_w and frame.points are set. A candidate whose pose `check` rejects is
+// passed over for the next one. Locks the map itself: to find the candidates and copy their
+// matches, and to refine and check their poses; the PnP RANSACs run on the copies without it.
+RelocalizationResult relocalize(Frame& frame, map::Map& map, const geometry::PinholeCamera& camera,
                                 const SlamOptions& options, const PoseCheck& check = {});
 
 }  // namespace darkslam::slam

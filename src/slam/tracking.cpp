@@ -65,17 +65,15 @@ void Tracking::start_new_map(const std::string& why) {
 }
 
 PoseCheck Tracking::reachable(const map::Map& m, const Frame& frame) const {
-  return [this, id = m.id(), t_ns = frame.t_ns](const SE3& T_c_w) { return motion_bound_.check(id, T_c_w, t_ns); };
+  return [this, id = m.id(), t_ns = frame.t_ns](const map::MapGuard&, const SE3& T_c_w) {
+    return motion_bound_.check(id, T_c_w, t_ns);
+  };
 }
 
 bool Tracking::return_to_lost_map(Frame& frame, TrackOutcome& out) {
   if (!lost_map_ || map_->n_keyframes() > 0 || !options_.relocalize) return false;
   ensure_bow(frame);
-  RelocalizationResult reloc;
-  {
-    const map::MapLock lock(*lost_map_);
-    reloc = relocalize(lock, frame, *lost_map_, camera_, options_, reachable(*lost_map_, frame));
-  }
+  const RelocalizationResult reloc = relocalize(frame, *lost_map_, camera_, options_, reachable(*lost_map_, frame));
   if (!reloc.ok) return false;
   // The new map holds nothing yet: give it up and continue in the lost one (kept in
   // returned_from_ until the local map confirms the relocalization).
@@ -147,15 +145,15 @@ TrackOutcome Tracking::track(Frame frame) {
   if (state_ == io::TrackingState::Lost) {
     RelocalizationResult reloc;
     ensure_bow(frame);
+    bool may_relocalize = false;
     {
       const map::MapLock lock(*map_);
-      // A young map of 5 keyframes or fewer is rather started again (ORB-SLAM2 resets); a
-      // loaded map is relocalized in whatever its size.
+      // A young map of DarkSLAM.tracking.smallMapKeyframes (5) or fewer is rather started again
+      // (ORB-SLAM2 resets); a loaded map is relocalized in whatever its size.
       const size_t small = static_cast<size_t>(options_.search.small_map_keyframes);
-      if ((options_.relocalize && map_->n_keyframes() > small) || map_ == loaded_map_) {
-        reloc = relocalize(lock, frame, *map_, camera_, options_, reachable(*map_, frame));
-      }
+      may_relocalize = (options_.relocalize && map_->n_keyframes() > small) || map_ == loaded_map_;
     }
+    if (may_relocalize) reloc = relocalize(frame, *map_, camera_, options_, reachable(*map_, frame));
     if (reloc.ok) {
       state_ = io::TrackingState::Ok;
       reference_kf_ = reloc.keyframe;
