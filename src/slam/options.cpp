@@ -216,7 +216,7 @@ const io::OptionTable<SlamOptions>& SlamOptions::option_table() {
   static const io::OptionTable<O> table = [] {
     io::OptionTable<O> t;
     t.push_back(io::number_option<O>("Camera.fps", DARKSLAM_FIELD(frame_rate_hz), io::at_least(0),
-                                     "Hz; keyframe spacing and the seconds above count frames at this rate (0: the dataset's, else 30)"));
+                                     "Hz; keyframe spacing, and the keys in seconds count frames at this rate (0: the dataset's, else 30)"));
     io::append_nested(t, feature::OrbExtractorOptions::option_table(), "extractor.",
                       [](auto& o) -> auto& { return o.extractor; });
     add_init(t);
