@@ -3,7 +3,9 @@
 // key, unknown keys of ours are reported, and README's table is the table's own output.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <set>
+#include <tuple>
 #include <string>
 
 #include "common/error.h"
@@ -78,33 +80,29 @@ TEST(Options, DefaultsRoundTripThroughTheirText) {
   EXPECT_EQ(shown(SlamOptions::from(s)), shown(d));
 }
 
+// The message SlamOptions::from gives for a settings file with `text` ("no error" when none).
+std::string load_error(const std::filesystem::path& file, const std::string& text) {
+  test::write_file(file, text);
+  try {
+    SlamOptions::from(io::Settings::load(file));
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(Options, BadValuesNameFileLineKeyAndWhatIsAccepted) {
   test::TempDir dir;
-  test::write_file(dir / "s.yaml", "Camera.fx: 500\nDarkSLAM:\n  tracking:\n    minInliers: 0\n");
-  try {
-    SlamOptions::from(io::Settings::load(dir / "s.yaml"));
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("s.yaml:4: DarkSLAM.tracking.minInliers: expected an integer >= 1, got '0'"),
-              std::string::npos)
-        << e.what();
-  }
-  test::write_file(dir / "t.yaml", "DarkSLAM.relocalization.pnpErrorPx: many\n");
-  try {
-    SlamOptions::from(io::Settings::load(dir / "t.yaml"));
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("t.yaml:1: DarkSLAM.relocalization.pnpErrorPx: expected a number, got 'many'"),
-              std::string::npos)
-        << e.what();
-  }
-  // A rule between two keys names the file.
-  test::write_file(dir / "f.yaml", "ORBextractor.iniThFAST: 5\nORBextractor.minThFAST: 9\n");
-  try {
-    SlamOptions::from(io::Settings::load(dir / "f.yaml"));
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("f.yaml: ORB extractor: min_th_fast 9"), std::string::npos) << e.what();
+  for (const auto& [file, text, message] :
+       {std::tuple{"s.yaml", "Camera.fx: 500\nDarkSLAM:\n  tracking:\n    minInliers: 0\n",
+                   "s.yaml:4: DarkSLAM.tracking.minInliers: expected an integer >= 1, got '0'"},
+        std::tuple{"t.yaml", "DarkSLAM.relocalization.pnpErrorPx: many\n",
+                   "t.yaml:1: DarkSLAM.relocalization.pnpErrorPx: expected a number, got 'many'"},
+        // A rule between two keys names the file.
+        std::tuple{"f.yaml", "ORBextractor.iniThFAST: 5\nORBextractor.minThFAST: 9\n",
+                   "f.yaml: ORB extractor: min_th_fast 9"}}) {
+    const std::string error = load_error(dir / file, text);
+    EXPECT_NE(error.find(message), std::string::npos) << error;
   }
 }
 
