@@ -57,9 +57,9 @@ void MapPoint::update_normal_and_depth() {
   min_distance_ = max_distance_ / levels.scale[static_cast<size_t>(levels.n_levels - 1)];
 }
 
-int MapPoint::predict_level(double distance, double log_scale_factor, int n_levels) const {
+int predict_pyramid_level(double level0_max_distance, double distance, double log_scale_factor, int n_levels) {
   if (distance <= 0) return 0;
-  const int level = static_cast<int>(std::ceil(std::log(max_distance_ / distance) / log_scale_factor));
+  const int level = static_cast<int>(std::ceil(std::log(level0_max_distance / distance) / log_scale_factor));
   return std::clamp(level, 0, n_levels - 1);
 }
 

@@ -28,6 +28,23 @@ using KeyFrameSet = std::set<KeyFrame*, KeyFrameOrder>;
 
 using Descriptor = std::array<uint8_t, 32>;
 
+// Pyramid level at which a camera at `distance` should see a point that level 0 sees up to
+// `level0_max_distance` (ORB-SLAM2's PredictScale).
+int predict_pyramid_level(double level0_max_distance, double distance, double log_scale_factor, int n_levels);
+
+// Where a point is and from where ORB can detect it, as a value: what predicting it in a view
+// needs (slam::predict_in_view), also as a copy that a reader holds without the map lock.
+struct PointGeometry {
+  Vec3 p_w = Vec3::Zero();
+  Vec3 normal = Vec3::Zero();        // mean viewing direction
+  double min_distance = 0;           // the detection range, with ORB-SLAM2's 20% margins
+  double max_distance = 0;
+  double level0_max_distance = 0;    // without the margin: what the level prediction uses
+  int predict_level(double distance, double log_scale_factor, int n_levels) const {
+    return predict_pyramid_level(level0_max_distance, distance, log_scale_factor, n_levels);
+  }
+};
+
 class MapPoint {
  public:
   MapPoint(uint64_t id, const Vec3& p_w, uint64_t first_keyframe_id) : id_(id), first_keyframe_id_(first_keyframe_id), p_w_(p_w) {}
@@ -56,7 +73,10 @@ class MapPoint {
   double min_distance() const { return 0.8 * min_distance_; }  // with ORB-SLAM2's 20% margins
   double max_distance() const { return 1.2 * max_distance_; }
   // Pyramid level at which a camera at `distance` should see this point.
-  int predict_level(double distance, double log_scale_factor, int n_levels) const;
+  int predict_level(double distance, double log_scale_factor, int n_levels) const {
+    return predict_pyramid_level(max_distance_, distance, log_scale_factor, n_levels);
+  }
+  PointGeometry geometry() const { return {p_w_, normal_, min_distance(), max_distance(), max_distance_}; }
 
   // Tracking statistics for culling: how often the point was predicted visible / matched.
   void increase_visible(int n = 1) { n_visible_ += n; }

@@ -13,7 +13,7 @@ namespace {
 
 nlohmann::json timing_json(const std::vector<double>& ms) {
   const Summary s = summarize(ms);
-  return {{"median", s.median}, {"mean", s.mean}, {"p95", s.p95}, {"count", s.count}};
+  return {{"median", s.median}, {"mean", s.mean}, {"p95", s.p95}, {"max", s.max}, {"count", s.count}};
 }
 
 nlohmann::json null_or(const auto& value) { return value ? nlohmann::json(*value) : nlohmann::json(nullptr); }
@@ -172,6 +172,7 @@ nlohmann::json Recorder::summary(const Frontend& frontend, const RunInfo& info, 
   j["timing_ms"] = frame_timings();
   j["timing_ms"]["local_ba"] = timing_json(ms.local_ba_ms);
   j["timing_ms"]["loop_detection"] = timing_json(ls.detect_ms);
+  j["timing_ms"]["loop_closing_map_lock"] = timing_json(ls.lock_hold_ms);
   j["timing_ms"]["loop_correction"] = timing_json(ls.correct_ms);
   j["timing_ms"]["essential_graph"] = timing_json(ls.essential_graph_ms);
   j["timing_ms"]["global_ba"] = timing_json(ls.global_ba_ms);

@@ -4,13 +4,26 @@
 // weight >= 100 and the new links the loop created; the origin keyframe is fixed. Afterwards
 // every keyframe pose and every point (through the keyframe it was corrected with, else its
 // reference keyframe) follows its node.
+//
+// In three steps, as global BA (global_ba.h), so that only the first and the last hold the
+// map mutex:
+//   essential_graph_snapshot()  the nodes and edges, and which node carries each point (locked);
+//   essential_graph_solve()     the pose-graph optimization on that copy (no lock);
+//   essential_graph_merge()     poses and points follow their nodes (locked; the caller keeps
+//                               local mapping paused from the snapshot on). Keyframes created
+//                               meanwhile follow their spanning-tree parent, points their
+//                               reference keyframe.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <set>
+#include <unordered_map>
+#include <vector>
 
 #include "common/sim3.h"
 #include "map/map.h"
+#include "optimize/pose_graph.h"
 
 namespace darkslam::slam {
 
@@ -34,9 +47,26 @@ struct EssentialGraphStats {
   double initial_cost = 0;
   double final_cost = 0;
   double solve_ms = 0;
+  size_t keyframes_propagated = 0;  // created between snapshot and merge
 };
 
-// Optimizes and applies the result to the map (`lock` holds it).
-EssentialGraphStats optimize_essential_graph(const map::MapGuard& lock, map::Map& map, const EssentialGraphInput& input);
+// A copy of the graph: nothing in it is read through the map until the merge.
+struct EssentialGraphProblem {
+  std::vector<map::KeyFramePtr> keyframes;          // the nodes' keyframes, in id order
+  std::vector<optimize::PoseGraphNode> nodes;       // solved in place
+  std::vector<Sim3> initial_S_c_w;                  // per node, before the solve
+  std::vector<optimize::PoseGraphEdge> edges;
+  std::unordered_map<uint64_t, size_t> point_node;  // point id -> node it was corrected with
+  int iterations = 20;
+  EssentialGraphStats stats;
+};
+
+// `lock` holds `map`.
+EssentialGraphProblem essential_graph_snapshot(const map::MapGuard& lock, const map::Map& map,
+                                               const EssentialGraphInput& input);
+// No lock: works on the problem alone.
+void essential_graph_solve(EssentialGraphProblem& problem);
+// `lock` holds `map`; fills problem.stats.keyframes_propagated.
+void essential_graph_merge(const map::MapGuard& lock, map::Map& map, EssentialGraphProblem& problem);
 
 }  // namespace darkslam::slam

@@ -46,18 +46,9 @@ bool global_ba_solve(GlobalBaProblem& pb, const optimize::PinholeIntrinsics& int
   return !r.aborted;
 }
 
-GlobalBaMergeStats global_ba_merge(const map::MapGuard& lock, map::Map& map, const GlobalBaProblem& pb) {
+size_t propagate_to_new_keyframes(const map::MapGuard& lock, const map::Map& map, KeyframeCorrections& moved) {
   map::expect_held(lock, map);
-  GlobalBaMergeStats stats;
-  // Pose before and after for every keyframe the result reaches.
-  std::unordered_map<map::KeyFrame*, std::pair<SE3, SE3>> moved;  // T_c_w before, after
-  for (size_t i = 0; i < pb.keyframes.size(); ++i) {
-    if (pb.keyframes[i]->bad()) continue;
-    moved[pb.keyframes[i].get()] = {pb.keyframes[i]->T_c_w(), pb.ba_keyframes[i].T_c_w};
-    ++stats.keyframes_optimized;
-  }
-  // Keyframes created during the optimization: through the spanning tree from the origin,
-  // a child keeps its pose relative to its parent.
+  size_t added = 0;
   std::deque<map::KeyFrame*> queue;
   for (const auto& [id, kf] : map.keyframes()) {
     if (!kf->bad() && !kf->parent()) queue.push_back(kf.get());
@@ -71,11 +62,25 @@ GlobalBaMergeStats global_ba_merge(const map::MapGuard& lock, map::Map& map, con
       if (!moved.count(child) && parent_it != moved.end()) {
         const SE3 T_child_parent = child->T_c_w() * parent_it->second.first.inverse();
         moved[child] = {child->T_c_w(), T_child_parent * parent_it->second.second};
-        ++stats.keyframes_propagated;
+        ++added;
       }
       queue.push_back(child);
     }
   }
+  return added;
+}
+
+GlobalBaMergeStats global_ba_merge(const map::MapGuard& lock, map::Map& map, const GlobalBaProblem& pb) {
+  map::expect_held(lock, map);
+  GlobalBaMergeStats stats;
+  // Pose before and after for every keyframe the result reaches.
+  KeyframeCorrections moved;
+  for (size_t i = 0; i < pb.keyframes.size(); ++i) {
+    if (pb.keyframes[i]->bad()) continue;
+    moved[pb.keyframes[i].get()] = {pb.keyframes[i]->T_c_w(), pb.ba_keyframes[i].T_c_w};
+    ++stats.keyframes_optimized;
+  }
+  stats.keyframes_propagated = propagate_to_new_keyframes(lock, map, moved);
   for (auto& [kf, poses] : moved) kf->set_pose(poses.second);
 
   std::unordered_map<const map::MapPoint*, size_t> optimized;

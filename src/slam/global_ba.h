@@ -9,6 +9,8 @@
 
 #include <atomic>
 #include <memory>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "map/map.h"
@@ -36,6 +38,13 @@ GlobalBaProblem global_ba_snapshot(const map::MapGuard& lock, const map::Map& ma
 // True when it ran to the end (not aborted).
 bool global_ba_solve(GlobalBaProblem& problem, const optimize::PinholeIntrinsics& intrinsics, int iterations,
                      const std::atomic<bool>* abort, optimize::BaSolver solver = optimize::BaSolver::Ceres);
+// Keyframe -> its pose T_c_w before and after a correction.
+using KeyframeCorrections = std::unordered_map<map::KeyFrame*, std::pair<SE3, SE3>>;
+// Keyframes created while a solver ran on a snapshot (not in `moved`) follow their
+// spanning-tree parent: a child keeps its pose relative to its parent. Adds them to `moved`
+// (`lock` holds `map`) and returns how many.
+size_t propagate_to_new_keyframes(const map::MapGuard& lock, const map::Map& map, KeyframeCorrections& moved);
+
 // Writes the solution back (`lock` holds `map`; the caller has paused local mapping).
 GlobalBaMergeStats global_ba_merge(const map::MapGuard& lock, map::Map& map, const GlobalBaProblem& problem);
 

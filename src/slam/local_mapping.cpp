@@ -262,10 +262,10 @@ void LocalMapping::fuse_with_neighbours(map::KeyFrame& kf) {
   const map::MapLock lock(*map_);
   std::vector<map::KeyFrame*> targets;
   map::KeyFrameSet seen{&kf};
-  for (map::KeyFrame* n : kf.best_covisibles(20)) {
+  for (map::KeyFrame* n : kf.best_covisibles(static_cast<size_t>(options_.fuse_neighbours))) {
     if (n->bad() || !seen.insert(n).second) continue;
     targets.push_back(n);
-    for (map::KeyFrame* n2 : n->best_covisibles(5)) {
+    for (map::KeyFrame* n2 : n->best_covisibles(static_cast<size_t>(options_.fuse_second_neighbours))) {
       if (!n2->bad() && seen.insert(n2).second) targets.push_back(n2);
     }
   }

@@ -36,6 +36,20 @@ class PauseMapping {
   LocalMapping& m_;
 };
 
+// Keeps the longest time a map lock was held in `longest`: declared right after the lock, it
+// ends just before the lock does.
+class HoldTimer {
+ public:
+  explicit HoldTimer(double& longest) : longest_(longest) {}
+  ~HoldTimer() { longest_ = std::max(longest_, clock_.elapsed_ms()); }
+  HoldTimer(const HoldTimer&) = delete;
+  HoldTimer& operator=(const HoldTimer&) = delete;
+
+ private:
+  double& longest_;
+  Stopwatch clock_;
+};
+
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 // A loop's rotation correction may be up to loop_max_rotation_share of the turn since the loop
 // keyframe plus loop_turn_allowance_deg (20): a tracker that turned 90 degrees cannot have drifted 90 (a
@@ -124,17 +138,33 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
     merge_streak_ = {};
     seen_maps_.push_back(map);
   }
+  // Per keyframe: the longest time this thread held a map lock (a global BA's thread not counted).
+  longest_hold_ms_ = 0;
+  struct RecordHold {
+    LoopClosing& self;
+    ~RecordHold() {
+      std::lock_guard lock(self.stats_mutex_);
+      self.stats_.lock_hold_ms.push_back(self.longest_hold_ms_);
+    }
+  } record_hold{*this};
   Stopwatch clock;
   std::optional<LoopMatch> loop;
   std::string why;
   size_t n_candidates = 0;
   LoopClosureEvent ev;
+  VerificationCopy copy;
   {
     const map::MapLock lock(*map);
+    const HoldTimer hold(longest_hold_ms_);
     const auto candidates = detector_.detect(lock, *map, kf);
     n_candidates = candidates.size();
-    if (!candidates.empty()) loop = detector_.verify(lock, kf, candidates, why);
-    if (loop) ev = loop_event(lock, *map, *loop);
+    if (!candidates.empty()) copy = copy_for_verification(lock, kf, candidates);
+  }
+  if (n_candidates > 0) loop = detector_.verify(copy, why);  // no lock: on the copy
+  if (loop) {
+    const map::MapLock lock(*map);
+    const HoldTimer hold(longest_hold_ms_);
+    ev = loop_event(lock, *map, *loop);
   }
   {
     std::lock_guard lock(stats_mutex_);
@@ -178,23 +208,32 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
   if (options_.global_ba_iterations > 0) start_global_ba(map);
 }
 
-bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
-  stop_global_ba();  // its result would undo this correction
-  PauseMapping pause(mapping_);
-  const map::MapLock lock(map);
-  map::KeyFrame* kf = loop.keyframe.get();
-  map::KeyFrame* loop_kf = loop.loop_keyframe.get();
-  if (kf->bad() || loop_kf->bad()) return false;
-  kf->update_connections();
+namespace {
 
-  // 1. The current keyframe's covisible group moves to the loop's Sim(3): each keeps its pose
-  //    relative to the current keyframe (S_i_w = T_i_c * S_c_w), each point its position
-  //    relative to the first group keyframe that sees it.
-  EssentialGraphInput eg;
+struct GroupCorrection {
+  EssentialGraphInput graph;
+  size_t group = 0;
+  int fused = 0;
+  size_t links = 0;
+};
+
+// Steps 1-3 of a loop correction (`lock` holds `map`).
+// 1. The current keyframe's covisible group moves to the loop's Sim(3): each keeps its pose
+//    relative to the current keyframe (S_i_w = T_i_c * S_c_w), each point its position
+//    relative to the first group keyframe that sees it.
+// 2. Duplicates: the verified matches first, then the loop side's points projected into every
+//    group keyframe; the loop side's point survives (it anchors the older map).
+// 3. Links the loop created: each group keyframe's new neighbours, not counting the group.
+GroupCorrection correct_group(const map::MapGuard& lock, map::Map& map, const LoopMatch& loop,
+                              const geometry::PinholeCamera& camera) {
+  GroupCorrection out;
+  EssentialGraphInput& eg = out.graph;
+  map::KeyFrame* kf = loop.keyframe.get();
   eg.current = kf;
-  eg.loop = loop_kf;
+  eg.loop = loop.loop_keyframe.get();
   std::vector<map::KeyFrame*> group = kf->covisibles_with_weight(1);
   group.insert(group.begin(), kf);
+  out.group = group.size();
   const SE3 T_w_c = kf->T_w_c();
   for (map::KeyFrame* k : group) {
     const SE3 T_k_w = k->T_c_w();
@@ -217,13 +256,9 @@ bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
     if (!p->bad()) p->update_normal_and_depth();
   }
 
-  // 2. Duplicates: the verified matches first, then the loop side's points projected into
-  //    every group keyframe; the loop side's point survives (it anchors the older map).
   adopt_matched_points(lock, map, *kf, loop.matched);
-  int fused = 0;
-  for (map::KeyFrame* k : group) fused += fuse_points(lock, map, *k, loop.loop_points, camera_, 4.0, FuseKeep::Projected);
+  for (map::KeyFrame* k : group) out.fused += fuse_points(lock, map, *k, loop.loop_points, camera, 4.0, FuseKeep::Projected);
 
-  // 3. Links the loop created: each group keyframe's new neighbours, not counting the group.
   map::KeyFrameMap<map::KeyFrameSet> before;
   for (map::KeyFrame* k : group) {
     const auto n = k->covisibles_with_weight(1);
@@ -233,28 +268,52 @@ bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
   for (map::KeyFrame* k : group) {
     k->update_connections();
     for (const auto& [n, w] : k->connections()) {
-      if (!before[k].count(n) && !group_set.count(n)) eg.loop_connections[k].insert(n);
+      if (!before[k].count(n) && !group_set.count(n)) eg.loop_connections[k].insert(n), ++out.links;
     }
   }
+  return out;
+}
 
-  // 4. Essential graph in Sim(3); then the loop edge stays in the graph for later loops.
-  const EssentialGraphStats egs = optimize_essential_graph(lock, map, eg);
-  kf->add_loop_edge(loop_kf);
-  loop_kf->add_loop_edge(kf);
+}  // namespace
+
+bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
+  stop_global_ba();  // its result would undo this correction
+  PauseMapping pause(mapping_);  // until the essential graph is merged: no keyframe comes or goes
+  map::KeyFrame* kf = loop.keyframe.get();
+  map::KeyFrame* loop_kf = loop.loop_keyframe.get();
+  GroupCorrection corr;
+  EssentialGraphProblem graph;
+  {
+    const map::MapLock lock(map);
+    const HoldTimer hold(longest_hold_ms_);
+    if (kf->bad() || loop_kf->bad()) return false;
+    kf->update_connections();
+    corr = correct_group(lock, map, loop, camera_);
+    graph = essential_graph_snapshot(lock, map, corr.graph);
+    kf->add_loop_edge(loop_kf);  // for later loops' graphs (this one has its edge from the links)
+    loop_kf->add_loop_edge(kf);
+  }
+  // 4. The essential graph in Sim(3), solved without the lock: tracking goes on meanwhile.
+  essential_graph_solve(graph);
+  {
+    const map::MapLock lock(map);
+    const HoldTimer hold(longest_hold_ms_);
+    essential_graph_merge(lock, map, graph);
+  }
+  const EssentialGraphStats& egs = graph.stats;
   {
     std::lock_guard slock(stats_mutex_);
     stats_.essential_graph_ms.push_back(egs.solve_ms);
   }
-  size_t n_links = 0;
-  for (const auto& [k, links] : eg.loop_connections) n_links += links.size();
   spdlog::info("loop correction: {} keyframes moved, {} points fused, {} new links; essential graph {} keyframes, "
                "{} edges, cost {:.3g} -> {:.3g} in {:.0f} ms",
-               group.size(), fused, n_links, egs.nodes, egs.edges, egs.initial_cost, egs.final_cost, egs.solve_ms);
+               corr.group, corr.fused, corr.links, egs.nodes, egs.edges, egs.initial_cost, egs.final_cost, egs.solve_ms);
   return true;
 }
 
 bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf) {
   if (!kf->has_bow()) return false;
+  const MapMergingOptions& mo = options_.merging;
   for (const auto& weak : seen_maps_) {
     const std::shared_ptr<map::Map> other = weak.lock();
     // A map of DarkSLAM.tracking.smallMapKeyframes (5) or fewer was given up by tracking as unreliable.
@@ -265,8 +324,11 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
     std::optional<LoopMatch> match;
     std::string why;
     int confirmed = 0;
+    VerificationCopy copy;
+    bool any = false;
     {
       const map::TwoMapLock lock(*map, *other);
+      const HoldTimer hold(longest_hold_ms_);
       if (kf->bad()) return false;
       place::QueryOptions q;
       q.min_common_words_ratio = 0.8;
@@ -278,8 +340,13 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
       }
       q.min_score = min_score;
       const auto candidates = grouped_candidates(lock, *other, kf->bow(), q);
-      if (!candidates.empty()) match = detector_.verify(lock, kf, candidates, why);
-      if (match) confirmed = confirm_in_covisible(lock, *match, camera_, kMergeCovisibleChecked, kMergeMinMatches);
+      if (!candidates.empty()) copy = copy_for_verification(lock, kf, candidates), any = true;
+    }
+    if (any) match = detector_.verify(copy, why);  // no lock: on the copy
+    if (match) {
+      const map::TwoMapLock lock(*map, *other);
+      const HoldTimer hold(longest_hold_ms_);
+      confirmed = confirm_in_covisible(lock, *match, camera_, static_cast<size_t>(mo.covisibles_checked), mo.min_matches);
     }
     if (!match) {
       if (merge_streak_.map_id == other->id()) merge_streak_ = {};
@@ -290,16 +357,30 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
     spdlog::debug("map merge: keyframe {} (frame {}) found in map {} at keyframe {} ({} Sim3 inliers, {} matches), "
                   "confirmed by {} of its covisible keyframes, {} of {} consecutive",
                   kf->id(), kf->frame_index(), other->id(), match->loop_keyframe->id(), match->sim3_inliers,
-                  match->matches, confirmed, merge_streak_.count, kMergeConsecutive);
-    if (confirmed < kMergeConfirmations && merge_streak_.count < kMergeConsecutive) return false;
+                  match->matches, confirmed, merge_streak_.count, mo.consecutive_keyframes);
+    if (confirmed < mo.confirmations && merge_streak_.count < mo.consecutive_keyframes) return false;
     MapMergeEvent ev;
+    EssentialGraphProblem graph;
     {
       stop_global_ba();
       PauseMapping pause(mapping_);
-      const map::TwoMapLock lock(*map, *other);
-      if (kf->bad() || match->loop_keyframe->bad()) return false;
-      ev = merge_maps(lock, *other, map, *match, camera_);
+      {
+        const map::TwoMapLock lock(*map, *other);
+        const HoldTimer hold(longest_hold_ms_);
+        if (kf->bad() || match->loop_keyframe->bad()) return false;
+        ev = merge_maps(lock, *other, map, *match, camera_, graph);
+      }
+      essential_graph_solve(graph);  // without the lock, as a loop correction's
+      const map::MapLock lock(*map);
+      const HoldTimer hold(longest_hold_ms_);
+      essential_graph_merge(lock, *map, graph);
     }
+    const EssentialGraphStats& egs = graph.stats;
+    spdlog::info("map merge: map {} into map {} at keyframe {} (frame {}) / {} (frame {}): scale {:.3f}, {} keyframes "
+                 "and {} points moved, {} points fused; essential graph {} keyframes, {} edges, cost {:.3g} -> {:.3g}",
+                 ev.from_map, ev.into_map, ev.keyframe_id, ev.frame_index, ev.match_keyframe_id, ev.match_frame_index,
+                 ev.scale, ev.moved.keyframes, ev.moved.points, ev.fused, egs.nodes, egs.edges, egs.initial_cost,
+                 egs.final_cost);
     merge_streak_ = {};
     detector_.reset();
     std::lock_guard slock(stats_mutex_);

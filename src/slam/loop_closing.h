@@ -54,6 +54,7 @@ struct LoopStats {
   // (SlamOptions::loop_max_rotation_share).
   std::vector<LoopClosureEvent> refused;
   std::vector<double> detect_ms;          // per keyframe: detection and, when a candidate, verification
+  std::vector<double> lock_hold_ms;       // per keyframe: the longest hold of a map lock by this thread
   std::vector<double> correct_ms;         // per loop: the whole correction, essential graph included
   std::vector<double> essential_graph_ms; // per loop: the Ceres solve
   std::vector<double> global_ba_ms;       // per completed global BA: solve and merge
@@ -88,15 +89,10 @@ class LoopClosing {
   void process(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf);
   bool correct_loop(map::Map& map, const LoopMatch& loop);
   // Place recognition of `kf` in the earlier maps this thread has seen; merges the first found
-  // when kMergeConfirmations of kf's kMergeCovisibleChecked best covisible keyframes confirm
-  // it (ORB-SLAM3), or on kMergeConsecutive consecutive keyframes (a young map has few
-  // covisible keyframes). The matches a confirmation needs are the loop verification's
-  // (LoopDetectorOptions::min_total_matches). True when a map was merged.
+  // when enough of kf's best covisible keyframes confirm it (ORB-SLAM3), or when it is found on
+  // consecutive keyframes (a young map has few covisible keyframes): SlamOptions::merging.
+  // True when a map was merged.
   bool try_merge(const std::shared_ptr<map::Map>& map, const map::KeyFramePtr& kf);
-  static constexpr int kMergeConsecutive = 2;
-  static constexpr size_t kMergeCovisibleChecked = 3;
-  static constexpr int kMergeConfirmations = 2;
-  static constexpr int kMergeMinMatches = 40;
   void start_global_ba(const std::shared_ptr<map::Map>& map);
   void run_global_ba(const std::shared_ptr<map::Map>& map);
   void stop_global_ba();
@@ -112,6 +108,7 @@ class LoopClosing {
     int count = 0;
   };
   MergeStreak merge_streak_;  // this thread only
+  double longest_hold_ms_ = 0;  // this thread only: of the keyframe in hand
 
   Worker<KeyframeMessage> worker_{"loop closing"};
 

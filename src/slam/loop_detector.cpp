@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 #include "feature/matcher.h"
 #include "geometry/sim3_solver.h"
@@ -17,29 +18,30 @@ namespace darkslam::slam {
 
 namespace {
 
-std::vector<uint8_t> has_point(const map::KeyFrame& kf) {
-  std::vector<uint8_t> usable(kf.size(), 0);
-  for (size_t i = 0; i < kf.size(); ++i) usable[i] = kf.point(i) && !kf.point(i)->bad();
+using KeyframeCopy = VerificationCopy::Keyframe;
+
+std::vector<uint8_t> has_point(const KeyframeCopy& kf) {
+  std::vector<uint8_t> usable(kf.point_of.size(), 0);
+  for (size_t i = 0; i < usable.size(); ++i) usable[i] = kf.point(i) >= 0;
   return usable;
 }
 
 // Points of kf1 projected into kf2 with S_2_1 (camera 1 to camera 2), matched to keypoints of
 // kf2 that carry a point and are not `taken`: per point index of kf1, a keypoint of kf2 or -1.
 // The expected pyramid level follows the distance ratio in kf1's units (|p_c2| / s_2_1).
-std::vector<int> project_between(const map::KeyFrame& kf1, const map::KeyFrame& kf2, const Sim3& S_2_1,
-                                 const std::vector<uint8_t>& skip1, std::vector<uint8_t> taken2,
+std::vector<int> project_between(const VerificationCopy& copy, const KeyframeCopy& kf1, const KeyframeCopy& kf2,
+                                 const Sim3& S_2_1, const std::vector<uint8_t>& skip1, std::vector<uint8_t> taken2,
                                  const geometry::PinholeCamera& camera, double radius) {
-  const auto& f1 = kf1.features();
-  const auto& f2 = kf2.features();
-  const SE3 T_1_w = kf1.T_c_w();
-  for (size_t i = 0; i < kf2.size(); ++i) taken2[i] = taken2[i] || !kf2.point(i) || kf2.point(i)->bad();
+  const auto& f1 = *kf1.features;
+  const auto& f2 = *kf2.features;
+  for (size_t i = 0; i < taken2.size(); ++i) taken2[i] = taken2[i] || kf2.point(i) < 0;
   std::vector<feature::ProjectionQuery> queries;
   std::vector<size_t> from;
   const double log_sf = std::log(f2.levels.scale_factor);
-  for (size_t i = 0; i < kf1.size(); ++i) {
-    const auto& p = kf1.point(i);
-    if (!p || p->bad() || skip1[i]) continue;
-    const Vec3 p_c1 = T_1_w * p->position();
+  for (size_t i = 0; i < kf1.point_of.size(); ++i) {
+    if (kf1.point(i) < 0 || skip1[i]) continue;
+    const auto& p = copy.points[static_cast<size_t>(kf1.point(i))];
+    const Vec3 p_c1 = kf1.T_c_w * p.geometry.p_w;
     const Vec3 p_c2 = S_2_1 * p_c1;
     if (p_c1.z() <= 0 || p_c2.z() <= 0) continue;
     feature::ProjectionQuery q;
@@ -48,7 +50,7 @@ std::vector<int> project_between(const map::KeyFrame& kf1, const map::KeyFrame& 
     const double d1 = p_c1.norm(), d2 = p_c2.norm() / S_2_1.scale();
     q.level = f2.levels.clamp_level(f1.level(static_cast<int>(i)) +
                                     static_cast<int>(std::lround(std::log(d1 / d2) / log_sf)));
-    q.descriptor = p->descriptor().data();
+    q.descriptor = p.descriptor.data();
     queries.push_back(q);
     from.push_back(i);
   }
@@ -59,29 +61,53 @@ std::vector<int> project_between(const map::KeyFrame& kf1, const map::KeyFrame& 
   so.max_distance = feature::TH_HIGH;
   so.nn_ratio = 1.0;
   const auto m = feature::search_by_projection(queries, f2, so, taken2);
-  std::vector<int> out(kf1.size(), -1);
+  std::vector<int> out(kf1.point_of.size(), -1);
   for (size_t k = 0; k < m.size(); ++k) out[from[k]] = m[k];
   return out;
 }
 
 // ORB-SLAM2's SearchBySim3: more point-to-point matches between kf1 and kf2 by projecting each
 // side's points into the other, kept when both directions agree. matched12[i1] = i2 or -1.
-int search_by_sim3(const map::KeyFrame& kf1, const map::KeyFrame& kf2, std::vector<int>& matched12,
-                   const Sim3& S_1_2, const geometry::PinholeCamera& camera, double radius) {
-  std::vector<uint8_t> skip1(kf1.size(), 0), taken2(kf2.size(), 0);
-  for (size_t i = 0; i < kf1.size(); ++i) {
+int search_by_sim3(const VerificationCopy& copy, const KeyframeCopy& kf1, const KeyframeCopy& kf2,
+                   std::vector<int>& matched12, const Sim3& S_1_2, const geometry::PinholeCamera& camera,
+                   double radius) {
+  std::vector<uint8_t> skip1(kf1.point_of.size(), 0), taken2(kf2.point_of.size(), 0);
+  for (size_t i = 0; i < skip1.size(); ++i) {
     if (matched12[i] >= 0) skip1[i] = 1, taken2[static_cast<size_t>(matched12[i])] = 1;
   }
-  const auto m12 = project_between(kf1, kf2, S_1_2.inverse(), skip1, taken2, camera, radius);
-  const auto m21 = project_between(kf2, kf1, S_1_2, taken2, skip1, camera, radius);
+  const auto m12 = project_between(copy, kf1, kf2, S_1_2.inverse(), skip1, taken2, camera, radius);
+  const auto m21 = project_between(copy, kf2, kf1, S_1_2, taken2, skip1, camera, radius);
   int added = 0;
-  for (size_t i1 = 0; i1 < kf1.size(); ++i1) {
+  for (size_t i1 = 0; i1 < skip1.size(); ++i1) {
     const int i2 = m12[i1];
     if (i2 < 0 || m21[static_cast<size_t>(i2)] != static_cast<int>(i1)) continue;
     matched12[i1] = i2;
     ++added;
   }
   return added;
+}
+
+// Copies a point once; returns its index.
+size_t copy_point(VerificationCopy& copy, std::unordered_map<const map::MapPoint*, size_t>& index,
+                  const map::MapPointPtr& p) {
+  const auto [it, inserted] = index.try_emplace(p.get(), copy.points.size());
+  if (inserted) copy.points.push_back({p, p->geometry(), p->descriptor()});
+  return it->second;
+}
+
+KeyframeCopy copy_keyframe(VerificationCopy& copy, std::unordered_map<const map::MapPoint*, size_t>& index,
+                           const map::KeyFramePtr& kf) {
+  KeyframeCopy c;
+  c.keyframe = kf;
+  c.T_c_w = kf->T_c_w();
+  c.features = kf->features_ptr();
+  c.bow_groups = kf->bow_groups();
+  c.point_of.assign(kf->size(), -1);
+  for (size_t i = 0; i < kf->size(); ++i) {
+    const auto& p = kf->point(i);
+    if (p && !p->bad()) c.point_of[i] = static_cast<int>(copy_point(copy, index, p));
+  }
+  return c;
 }
 
 }  // namespace
@@ -157,38 +183,64 @@ std::vector<map::KeyFramePtr> LoopDetector::detect(const map::MapGuard& lock, co
   return accepted;
 }
 
-std::optional<LoopMatch> LoopDetector::verify(const map::MapGuard& /*lock: the proof*/, const map::KeyFramePtr& kf,
-                                              const std::vector<map::KeyFramePtr>& candidates,
-                                              std::string& why) const {
-  const Mat33 K = camera_.K();
-  const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
-  const auto& f1 = kf->features();
-  const auto usable1 = has_point(*kf);
-  std::vector<std::string> notes;
+VerificationCopy copy_for_verification(const map::MapGuard& /*lock: the proof*/, const map::KeyFramePtr& kf,
+                                       const std::vector<map::KeyFramePtr>& candidates) {
+  VerificationCopy copy;
+  std::unordered_map<const map::MapPoint*, size_t> index;
+  copy.current = copy_keyframe(copy, index, kf);
   for (const auto& cand : candidates) {
     if (cand->bad() || !cand->has_bow()) continue;
-    const auto& f2 = cand->features();
-    const auto usable2 = has_point(*cand);
+    KeyframeCopy c = copy_keyframe(copy, index, cand);
+    // The loop side's points: those of the candidate and of its covisible keyframes.
+    std::set<size_t> seen;
+    std::vector<const map::KeyFrame*> loop_kfs{cand.get()};
+    for (const auto& [n, w] : cand->connections()) loop_kfs.push_back(n);
+    for (const map::KeyFrame* k : loop_kfs) {
+      if (k->bad()) continue;
+      for (const auto& p : k->points()) {
+        if (!p || p->bad()) continue;
+        const size_t j = copy_point(copy, index, p);
+        if (seen.insert(j).second) c.neighbourhood.push_back(j);
+      }
+    }
+    copy.candidates.push_back(std::move(c));
+  }
+  return copy;
+}
+
+std::optional<LoopMatch> LoopDetector::verify(const VerificationCopy& copy, std::string& why) const {
+  const Mat33 K = camera_.K();
+  const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
+  const KeyframeCopy& kf = copy.current;
+  const auto& f1 = *kf.features;
+  const auto usable1 = has_point(kf);
+  auto position = [&copy](const KeyframeCopy& k, size_t i) -> const Vec3& {
+    return copy.points[static_cast<size_t>(k.point(i))].geometry.p_w;
+  };
+  std::vector<std::string> notes;
+  for (const KeyframeCopy& cand : copy.candidates) {
+    const uint64_t cand_id = cand.keyframe->id();
+    const auto& f2 = *cand.features;
+    const auto usable2 = has_point(cand);
     feature::GroupMatchOptions go;
     go.nn_ratio = options_.bow_nn_ratio;
-    const auto bow_matches = feature::match_by_groups(f1, kf->bow_groups(), f2, cand->bow_groups(), go, &usable1, &usable2);
+    const auto bow_matches = feature::match_by_groups(f1, kf.bow_groups, f2, cand.bow_groups, go, &usable1, &usable2);
     if (static_cast<int>(bow_matches.size()) < options_.min_bow_matches) {
-      notes.push_back(fmt::format("kf {} (frame {}): {} BoW matches", cand->id(), cand->frame_index(), bow_matches.size()));
+      notes.push_back(fmt::format("kf {} (frame {}): {} BoW matches", cand_id, cand.keyframe->frame_index(),
+                                  bow_matches.size()));
       continue;
     }
     // Correspondences in the two cameras' frames for the Sim(3) RANSAC.
-    const SE3 T_1_w = kf->T_c_w(), T_2_w = cand->T_c_w();
     std::vector<geometry::Sim3Correspondence> corr;
     std::vector<feature::Match> used;
     for (const auto& m : bow_matches) {
-      const auto& p1 = kf->point(static_cast<size_t>(m.i1));
-      const auto& p2 = cand->point(static_cast<size_t>(m.i2));
-      if (p1.get() == p2.get()) continue;  // already the same point: no information on the drift
+      const size_t i1 = static_cast<size_t>(m.i1), i2 = static_cast<size_t>(m.i2);
+      if (kf.point(i1) == cand.point(i2)) continue;  // already the same point: no information on the drift
       geometry::Sim3Correspondence c;
-      c.p1_c = T_1_w * p1->position();
-      c.p2_c = T_2_w * p2->position();
-      c.px1 = f1.undistorted_px[static_cast<size_t>(m.i1)];
-      c.px2 = f2.undistorted_px[static_cast<size_t>(m.i2)];
+      c.p1_c = kf.T_c_w * position(kf, i1);
+      c.p2_c = cand.T_c_w * position(cand, i2);
+      c.px1 = f1.undistorted_px[i1];
+      c.px2 = f2.undistorted_px[i2];
       c.max_err2_1 = 9.21 * f1.levels.sigma2[static_cast<size_t>(f1.level(m.i1))];
       c.max_err2_2 = 9.21 * f2.levels.sigma2[static_cast<size_t>(f2.level(m.i2))];
       corr.push_back(c);
@@ -196,28 +248,28 @@ std::optional<LoopMatch> LoopDetector::verify(const map::MapGuard& /*lock: the p
     }
     geometry::Sim3RansacOptions ro;
     ro.min_inliers = options_.min_sim3_inliers;
-    ro.seed = options_.seed + cand->id();
+    ro.seed = options_.seed + cand_id;
     const auto ransac = geometry::ransac_sim3(corr, K, ro);
     if (!ransac.ok) {
-      notes.push_back(fmt::format("kf {} (frame {}): {} BoW matches, {} Sim3 RANSAC inliers", cand->id(),
-                                  cand->frame_index(), corr.size(), ransac.n_inliers));
+      notes.push_back(fmt::format("kf {} (frame {}): {} BoW matches, {} Sim3 RANSAC inliers", cand_id,
+                                  cand.keyframe->frame_index(), corr.size(), ransac.n_inliers));
       continue;
     }
     // Guided matching with the hypothesis, then Sim(3) refinement on every match.
-    std::vector<int> matched12(kf->size(), -1);
+    std::vector<int> matched12(kf.point_of.size(), -1);
     for (size_t k = 0; k < used.size(); ++k) {
       if (ransac.inlier[k]) matched12[static_cast<size_t>(used[k].i1)] = used[k].i2;
     }
     Sim3 S_1_2 = ransac.S_1_2;
-    search_by_sim3(*kf, *cand, matched12, S_1_2, camera_, 7.5);
+    search_by_sim3(copy, kf, cand, matched12, S_1_2, camera_, 7.5);
     std::vector<optimize::Sim3Match> sm;
     std::vector<size_t> sm_index;
     for (size_t i1 = 0; i1 < matched12.size(); ++i1) {
       if (matched12[i1] < 0) continue;
       const size_t i2 = static_cast<size_t>(matched12[i1]);
       optimize::Sim3Match m;
-      m.p1_c = T_1_w * kf->point(i1)->position();
-      m.p2_c = T_2_w * cand->point(i2)->position();
+      m.p1_c = kf.T_c_w * position(kf, i1);
+      m.p2_c = cand.T_c_w * position(cand, i2);
       m.px1 = f1.undistorted_px[i1];
       m.px2 = f2.undistorted_px[i2];
       m.inv_sigma2_1 = f1.levels.inv_sigma2[static_cast<size_t>(f1.level(static_cast<int>(i1)))];
@@ -227,67 +279,72 @@ std::optional<LoopMatch> LoopDetector::verify(const map::MapGuard& /*lock: the p
     }
     const auto refined = optimize::optimize_sim3(S_1_2, sm, intr);
     if (refined.n_inliers < options_.min_sim3_inliers) {
-      notes.push_back(fmt::format("kf {}: {} Sim3 RANSAC inliers, {} after refinement", cand->id(), ransac.n_inliers,
+      notes.push_back(fmt::format("kf {}: {} Sim3 RANSAC inliers, {} after refinement", cand_id, ransac.n_inliers,
                                   refined.n_inliers));
       continue;
     }
-    // Accepted: the current keyframe's pose in the loop keyframe's world.
-    LoopMatch loop;
-    loop.keyframe = kf;
-    loop.loop_keyframe = cand;
-    loop.sim3_inliers = refined.n_inliers;
-    loop.S_c_w = S_1_2 * Sim3(T_2_w);
-    loop.matched.assign(kf->size(), nullptr);
-    for (size_t k = 0; k < sm.size(); ++k) {
-      if (!refined.outlier[k]) loop.matched[sm_index[k]] = cand->point(static_cast<size_t>(matched12[sm_index[k]]));
-    }
-    // The loop side's points: those of the loop keyframe and of its covisible keyframes.
-    std::set<const map::MapPoint*> seen;
-    std::vector<const map::KeyFrame*> loop_kfs{cand.get()};
-    for (const auto& [n, w] : cand->connections()) loop_kfs.push_back(n);
-    for (const map::KeyFrame* k : loop_kfs) {
-      if (k->bad()) continue;
-      for (const auto& p : k->points()) {
-        if (p && !p->bad() && seen.insert(p.get()).second) loop.loop_points.push_back(p);
+    return accept(copy, cand, S_1_2, refined.n_inliers, [&] {
+      std::vector<int> matched(kf.point_of.size(), -1);  // keypoint of kf -> point index
+      for (size_t k = 0; k < sm.size(); ++k) {
+        if (!refined.outlier[k]) matched[sm_index[k]] = cand.point(static_cast<size_t>(matched12[sm_index[k]]));
       }
-    }
-    // More matches by projecting them with the corrected pose (ORB-SLAM2's SearchByProjection
-    // with Scw, radius 10).
-    std::vector<uint8_t> taken(kf->size(), 0);
-    std::set<const map::MapPoint*> have;
-    for (size_t i = 0; i < kf->size(); ++i) {
-      if (loop.matched[i]) taken[i] = 1, have.insert(loop.matched[i].get());
-    }
-    const SE3 T_c_w = loop.S_c_w.to_se3();  // same pixels as S_c_w, centre in the loop's world
-    std::vector<feature::ProjectionQuery> queries;
-    std::vector<map::MapPointPtr> query_points;
-    for (const auto& p : loop.loop_points) {
-      if (have.count(p.get())) continue;
-      const auto pred = predict_in_view(*p, T_c_w, f1, camera_, 0.5);
-      if (!pred) continue;
-      queries.push_back(projection_query(*p, *pred, false));
-      query_points.push_back(p);
-    }
-    feature::ProjectionSearchOptions so;
-    so.radius = options_.search_radius_px;
-    so.levels_below = 1;
-    so.levels_above = 0;
-    so.max_distance = feature::TH_LOW;
-    so.nn_ratio = 1.0;
-    const auto m = feature::search_by_projection(queries, f1, so, taken);
-    for (size_t k = 0; k < m.size(); ++k) {
-      if (m[k] >= 0) loop.matched[static_cast<size_t>(m[k])] = query_points[k];
-    }
-    loop.matches = static_cast<int>(std::count_if(loop.matched.begin(), loop.matched.end(), [](const auto& p) { return p != nullptr; }));
-    if (loop.matches < options_.min_total_matches) {
-      why = fmt::format("kf {}: {} Sim3 inliers but only {} matches after projection (need {})", cand->id(),
-                        refined.n_inliers, loop.matches, options_.min_total_matches);
-      return std::nullopt;  // as ORB-SLAM2: the best geometric candidate decides
-    }
-    return loop;
+      return matched;
+    }(), why);
   }
   why = notes.empty() ? "no candidate left" : fmt::format("{}", fmt::join(notes, "; "));
   return std::nullopt;
+}
+
+std::optional<LoopMatch> LoopDetector::accept(const VerificationCopy& copy, const VerificationCopy::Keyframe& cand,
+                                              const Sim3& S_1_2, int sim3_inliers, std::vector<int> matched,
+                                              std::string& why) const {
+  const KeyframeCopy& kf = copy.current;
+  const auto& f1 = *kf.features;
+  // The current keyframe's pose in the loop keyframe's world.
+  LoopMatch loop;
+  loop.keyframe = kf.keyframe;
+  loop.loop_keyframe = cand.keyframe;
+  loop.sim3_inliers = sim3_inliers;
+  loop.S_c_w = S_1_2 * Sim3(cand.T_c_w);
+  for (size_t j : cand.neighbourhood) loop.loop_points.push_back(copy.points[j].point);
+  // More matches by projecting the loop side's points with the corrected pose (ORB-SLAM2's
+  // SearchByProjection with Scw, radius 10).
+  std::vector<uint8_t> taken(matched.size(), 0);
+  std::set<int> have;
+  for (size_t i = 0; i < matched.size(); ++i) {
+    if (matched[i] >= 0) taken[i] = 1, have.insert(matched[i]);
+  }
+  const SE3 T_c_w = loop.S_c_w.to_se3();  // same pixels as S_c_w, centre in the loop's world
+  std::vector<feature::ProjectionQuery> queries;
+  std::vector<size_t> query_points;
+  for (size_t j : cand.neighbourhood) {
+    if (have.count(static_cast<int>(j))) continue;
+    const auto& p = copy.points[j];
+    const auto pred = predict_in_view(p.geometry, T_c_w, f1, camera_, 0.5);
+    if (!pred) continue;
+    queries.push_back(projection_query(p.descriptor, *pred, false));
+    query_points.push_back(j);
+  }
+  feature::ProjectionSearchOptions so;
+  so.radius = options_.search_radius_px;
+  so.levels_below = 1;
+  so.levels_above = 0;
+  so.max_distance = feature::TH_LOW;
+  so.nn_ratio = 1.0;
+  const auto m = feature::search_by_projection(queries, f1, so, taken);
+  for (size_t k = 0; k < m.size(); ++k) {
+    if (m[k] >= 0) matched[static_cast<size_t>(m[k])] = static_cast<int>(query_points[k]);
+  }
+  loop.matched.assign(matched.size(), nullptr);
+  for (size_t i = 0; i < matched.size(); ++i) {
+    if (matched[i] >= 0) loop.matched[i] = copy.points[static_cast<size_t>(matched[i])].point, ++loop.matches;
+  }
+  if (loop.matches < options_.min_total_matches) {
+    why = fmt::format("kf {}: {} Sim3 inliers but only {} matches after projection (need {})", cand.keyframe->id(),
+                      sim3_inliers, loop.matches, options_.min_total_matches);
+    return std::nullopt;  // as ORB-SLAM2: the best geometric candidate decides
+  }
+  return loop;
 }
 
 }  // namespace darkslam::slam

@@ -8,7 +8,8 @@
 //   ORB-SLAM2's code counts one more, 4 keyframes).
 // verify(): BoW-guided matches between map points -> Sim(3) RANSAC -> more matches by projecting
 //   with the Sim(3) -> Sim(3) refinement (>= 20 inliers) -> the loop keyframe's covisible points
-//   projected into the current keyframe (>= 40 matches in all).
+//   projected into the current keyframe (>= 40 matches in all). It works on a copy of what it
+//   reads (copy_for_verification, taken under the map lock) and needs no lock itself.
 #pragma once
 
 #include <cstdint>
@@ -36,6 +37,34 @@ struct LoopMatch {
 };
 
 
+// What verify() reads of the map, copied under the lock (copy_for_verification) so that the
+// Sim(3) RANSACs, refinements and projection searches run without it. A point seen by several
+// copied keyframes is one entry of `points`.
+struct VerificationCopy {
+  struct Point {
+    map::MapPointPtr point;  // for the match; nothing is read through it without the lock
+    map::PointGeometry geometry;
+    map::Descriptor descriptor{};
+  };
+  struct Keyframe {
+    map::KeyFramePtr keyframe;  // for the match and its id and frame index, which never change
+    SE3 T_c_w;
+    std::shared_ptr<const feature::FrameFeatures> features;
+    feature::FeatureGroups bow_groups;
+    std::vector<int> point_of;  // per keypoint: its point's index in `points`, -1 if none or bad
+    // A candidate's: the points of it and of its covisible keyframes (indices, each once).
+    std::vector<size_t> neighbourhood;
+    int point(size_t keypoint) const { return point_of[keypoint]; }
+  };
+  std::vector<Point> points;
+  Keyframe current;
+  std::vector<Keyframe> candidates;  // those not bad and with a bag of words, in order
+};
+
+// `lock` holds the maps of `kf` and of the candidates.
+VerificationCopy copy_for_verification(const map::MapGuard& lock, const map::KeyFramePtr& kf,
+                                       const std::vector<map::KeyFramePtr>& candidates);
+
 class LoopDetector {
  public:
   LoopDetector(const geometry::PinholeCamera& camera, std::shared_ptr<const place::Vocabulary> vocabulary,
@@ -43,10 +72,9 @@ class LoopDetector {
 
   // Consistent loop candidates for `kf` (empty: none); `lock` holds `map`.
   std::vector<map::KeyFramePtr> detect(const map::MapGuard& lock, const map::Map& map, const map::KeyFramePtr& kf);
-  // Geometric verification of the candidates; `why` says why none passed. `lock` holds the
-  // maps of `kf` and of the candidates.
-  std::optional<LoopMatch> verify(const map::MapGuard& lock, const map::KeyFramePtr& kf,
-                                  const std::vector<map::KeyFramePtr>& candidates, std::string& why) const;
+  // Geometric verification of the copied candidates, no lock needed; `why` says why none
+  // passed.
+  std::optional<LoopMatch> verify(const VerificationCopy& copy, std::string& why) const;
 
   // The vocabulary's L1 score of two bags of words.
   double score(const place::BowVector& a, const place::BowVector& b) const { return vocabulary_->score(a, b); }
@@ -56,6 +84,13 @@ class LoopDetector {
   void reset();
 
  private:
+  // A candidate that passed the Sim(3) refinement (matched: per keypoint of the current
+  // keyframe, a point index of the copy or -1): more matches by projecting the candidate's
+  // neighbourhood; the loop when there are enough.
+  std::optional<LoopMatch> accept(const VerificationCopy& copy, const VerificationCopy::Keyframe& candidate,
+                                  const Sim3& S_1_2, int sim3_inliers, std::vector<int> matched,
+                                  std::string& why) const;
+
   struct ConsistentGroup {
     std::set<uint64_t> keyframes;
     int consistency = 0;

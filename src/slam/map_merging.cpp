@@ -1,12 +1,10 @@
 #include "slam/map_merging.h"
 
-#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cassert>
 #include <set>
 
-#include "slam/essential_graph.h"
 #include "slam/map_search.h"
 
 namespace darkslam::slam {
@@ -75,7 +73,7 @@ int confirm_in_covisible(const map::TwoMapLock& /*lock: the proof*/, const LoopM
 }
 
 MapMergeEvent merge_maps(const map::TwoMapLock& lock, map::Map& from, const std::shared_ptr<map::Map>& into,
-                         const LoopMatch& match, const geometry::PinholeCamera& camera) {
+                         const LoopMatch& match, const geometry::PinholeCamera& camera, EssentialGraphProblem& graph) {
   MapMergeEvent ev;
   map::KeyFrame* kf = match.keyframe.get();
   map::KeyFrame* other = match.loop_keyframe.get();
@@ -113,14 +111,9 @@ MapMergeEvent merge_maps(const map::TwoMapLock& lock, map::Map& from, const std:
     }
   }
   eg.loop_connections[kf].insert(other);
-  const EssentialGraphStats egs = optimize_essential_graph(lock, *into, eg);
-  kf->add_loop_edge(other);
+  graph = essential_graph_snapshot(lock, *into, eg);
+  kf->add_loop_edge(other);  // after the snapshot: the graph has the seam's edge from the links
   other->add_loop_edge(kf);
-  spdlog::info("map merge: map {} into map {} at keyframe {} (frame {}) / {} (frame {}): scale {:.3f}, {} keyframes "
-               "and {} points moved, {} points fused; essential graph {} keyframes, {} edges, cost {:.3g} -> {:.3g}",
-               ev.from_map, ev.into_map, ev.keyframe_id, ev.frame_index, ev.match_keyframe_id, ev.match_frame_index,
-               ev.scale, ev.moved.keyframes, ev.moved.points, ev.fused, egs.nodes, egs.edges, egs.initial_cost,
-               egs.final_cost);
   return ev;
 }
 

@@ -13,6 +13,7 @@
 #include "common/sim3.h"
 #include "geometry/camera.h"
 #include "map/map.h"
+#include "slam/essential_graph.h"
 #include "slam/loop_detector.h"
 
 namespace darkslam::slam {
@@ -45,11 +46,13 @@ struct MapMergeEvent {
 // `lock` holds both maps.
 int confirm_in_covisible(const map::TwoMapLock& lock, const LoopMatch& match, const geometry::PinholeCamera& camera, size_t n, int min_matches);
 
-// The whole merge for a verified match of into's keyframe `match.keyframe` with from's
+// The merge for a verified match of into's keyframe `match.keyframe` with from's
 // `match.loop_keyframe` (match.S_c_w: the keyframe's pose in from's world): move_map, fusion
-// of the matched and projected points, links, essential graph. `lock` holds both maps; the
-// caller has paused local mapping.
+// of the matched and projected points, links, and the snapshot of the essential graph over
+// both parts (`graph`), which the caller solves without the lock and merges into `into`
+// (essential_graph.h). `lock` holds both maps; the caller has paused local mapping and keeps
+// it paused until the graph is merged.
 MapMergeEvent merge_maps(const map::TwoMapLock& lock, map::Map& from, const std::shared_ptr<map::Map>& into, const LoopMatch& match,
-                         const geometry::PinholeCamera& camera);
+                         const geometry::PinholeCamera& camera, EssentialGraphProblem& graph);
 
 }  // namespace darkslam::slam

@@ -4,19 +4,19 @@
 
 namespace darkslam::slam {
 
-std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const SE3& T_c_w,
+std::optional<PointPrediction> predict_in_view(const map::PointGeometry& point, const SE3& T_c_w,
                                                const feature::FrameFeatures& f,
                                                const geometry::PinholeCamera& camera, double min_view_cos) {
-  const Vec3 p_c = T_c_w * point.position();
+  const Vec3 p_c = T_c_w * point.p_w;
   if (p_c.z() <= 0) return std::nullopt;
   PointPrediction pred;
   pred.px = camera.project_undistorted(p_c);
   if (!f.bounds.contains(pred.px)) return std::nullopt;
   const Vec3 centre = T_c_w.inverse().translation();
-  const Vec3 ray = point.position() - centre;
+  const Vec3 ray = point.p_w - centre;
   pred.distance = ray.norm();
-  if (pred.distance < point.min_distance() || pred.distance > point.max_distance()) return std::nullopt;
-  pred.view_cos = ray.dot(point.normal()) / pred.distance;
+  if (pred.distance < point.min_distance || pred.distance > point.max_distance) return std::nullopt;
+  pred.view_cos = ray.dot(point.normal) / pred.distance;
   if (pred.view_cos < min_view_cos) return std::nullopt;
   pred.level = point.predict_level(pred.distance, std::log(f.levels.scale_factor), f.levels.n_levels);
   return pred;

@@ -24,23 +24,34 @@ struct PointPrediction {
 // nullopt when the point is behind the camera, outside the undistorted image, outside its
 // scale-invariance distance range or seen at more than acos(min_view_cos) from its mean
 // viewing direction.
-std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const SE3& T_c_w,
+std::optional<PointPrediction> predict_in_view(const map::PointGeometry& point, const SE3& T_c_w,
                                                const feature::FrameFeatures& features,
                                                const geometry::PinholeCamera& camera, double min_view_cos = 0.5);
+// The same for a point of the map (its map locked).
+inline std::optional<PointPrediction> predict_in_view(const map::MapPoint& point, const SE3& T_c_w,
+                                                      const feature::FrameFeatures& features,
+                                                      const geometry::PinholeCamera& camera, double min_view_cos = 0.5) {
+  return predict_in_view(point.geometry(), T_c_w, features, camera, min_view_cos);
+}
 
 // ORB-SLAM2's window factor for local-map search: 2.5 when seen almost head-on, 4 otherwise.
 inline double view_radius_factor(double view_cos) { return view_cos > 0.998 ? 2.5 : 4.0; }
 
 // The projection query for `point` where `pred` puts it; with_view_radius: the window widened by
 // view_radius_factor (local-map searches), else the matcher's radius as it is.
-inline feature::ProjectionQuery projection_query(const map::MapPoint& point, const PointPrediction& pred,
+// `descriptor` must outlive the query.
+inline feature::ProjectionQuery projection_query(const map::Descriptor& descriptor, const PointPrediction& pred,
                                                  bool with_view_radius = true) {
   feature::ProjectionQuery q;
   q.px = pred.px;
   q.level = pred.level;
-  q.descriptor = point.descriptor().data();
+  q.descriptor = descriptor.data();
   if (with_view_radius) q.radius_factor = view_radius_factor(pred.view_cos);
   return q;
+}
+inline feature::ProjectionQuery projection_query(const map::MapPoint& point, const PointPrediction& pred,
+                                                 bool with_view_radius = true) {
+  return projection_query(point.descriptor(), pred, with_view_radius);
 }
 
 // Which of two duplicates survives a fusion: the one with more observations (local mapping), or

@@ -156,6 +156,10 @@ void add_mapping(io::OptionTable<O>& t) {
                                    io::within(0, 1), "a keyframe with this share of its points seen elsewhere is culled ..."));
   t.push_back(io::integer_option<O>("DarkSLAM.mapping.redundantObservers", DARKSLAM_FIELD(mapping_redundant_observers), 1,
                                     kMany, "... by at least this many other keyframes at the same or a finer scale"));
+  t.push_back(io::integer_option<O>("DarkSLAM.mapping.fuseNeighbours", DARKSLAM_FIELD(fuse_neighbours), 0, kMany,
+                                    "a new keyframe's points are fused with this many of its best neighbours ..."));
+  t.push_back(io::integer_option<O>("DarkSLAM.mapping.fuseSecondNeighbours", DARKSLAM_FIELD(fuse_second_neighbours), 0,
+                                    kMany, "... and this many best neighbours of each"));
 }
 
 void add_loops_and_ba(io::OptionTable<O>& t) {
@@ -185,6 +189,15 @@ void add_loops_and_ba(io::OptionTable<O>& t) {
                                    "window for the loop's covisible points, times the level's scale"));
   t.push_back(io::integer_option<O>(k + "minMatches", DARKSLAM_FIELD(loop_detector.min_total_matches), 1, kMany,
                                     "matches in all a loop needs"));
+  const std::string m = "DarkSLAM.mapMerging.";
+  t.push_back(io::integer_option<O>(m + "covisiblesChecked", DARKSLAM_FIELD(merging.covisibles_checked), 0, kMany,
+                                    "a place found in an earlier map is checked in this many of the keyframe's best neighbours ..."));
+  t.push_back(io::integer_option<O>(m + "confirmations", DARKSLAM_FIELD(merging.confirmations), 1, kMany,
+                                    "... and merged when this many confirm it ..."));
+  t.push_back(io::integer_option<O>(m + "minMatches", DARKSLAM_FIELD(merging.min_matches), 1, kMany,
+                                    "... each projecting this many of the earlier map's points onto its keypoints"));
+  t.push_back(io::integer_option<O>(m + "consecutiveKeyframes", DARKSLAM_FIELD(merging.consecutive_keyframes), 1, kMany,
+                                    "or merged when found on this many keyframes in a row"));
   t.push_back(io::choice_option<O>("DarkSLAM.ba.solver", DARKSLAM_FIELD(ba_solver),
                                    std::vector<std::pair<std::string, optimize::BaSolver>>{
                                        {"ceres", optimize::BaSolver::Ceres}, {"schur", optimize::BaSolver::Schur}},

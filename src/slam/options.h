@@ -70,6 +70,16 @@ struct LoopDetectorOptions {
   uint64_t seed = 0;               // (SlamOptions::seed)
 };
 
+// When map merging takes a place found in an earlier map (slam/loop_closing.h, ORB-SLAM3's
+// checks): confirmations of the match in the current keyframe's best covisible keyframes, or
+// the same earlier map found on consecutive keyframes.
+struct MapMergingOptions {
+  int covisibles_checked = 3;    // of the current keyframe's best covisible keyframes ...
+  int confirmations = 2;         // ... this many must confirm the match ...
+  int min_matches = 40;          // ... each finding this many of the earlier map's points
+  int consecutive_keyframes = 2; // or the earlier map found on this many keyframes in a row
+};
+
 struct SlamOptions {
   feature::OrbExtractorOptions extractor;  // ORBextractor.*
   // Initialization uses twice the features, as ORB-SLAM2's monocular mode does.
@@ -121,6 +131,10 @@ struct SlamOptions {
   double mapping_min_found_ratio = 0.25;
   double mapping_redundant_share = 0.9;
   int mapping_redundant_observers = 3;
+  // A new keyframe's points are fused with its best covisible keyframes and each of those's
+  // best ones (ORB-SLAM2's SearchInNeighbors: 20 and 5).
+  int fuse_neighbours = 20;
+  int fuse_second_neighbours = 5;
   double triangulation_min_baseline_ratio = 0.01;  // baseline / median depth of the neighbour
   // New points need rays at least this far apart (DarkSLAM.mapping.minParallaxDeg). ORB-SLAM2
   // uses 1.15 deg (cos 0.9998); a camera turning fast near a wall makes a keyframe every frame
@@ -149,6 +163,7 @@ struct SlamOptions {
   double loop_max_rotation_share = 0.5;
   double loop_turn_allowance_deg = 20.0;  // the "+ 20 deg" of that rule
   LoopDetectorOptions loop_detector;
+  MapMergingOptions merging;
   // Iterations of a global bundle adjustment of every map with tracked frames when the run ends,
   // before the final trajectories are written (DarkSLAM.finalBundleAdjustment; 0: none). Loop
   // closing's global BA runs when the loop closes; the keyframes and points added after it only

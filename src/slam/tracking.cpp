@@ -199,8 +199,12 @@ TrackOutcome Tracking::track(Frame frame) {
     }
     if (velocity_) ok = track_with_motion_model(view, frame, *velocity_);
     if (!ok) {
-      const map::MapLock lock(*map_);
-      ok = track_reference_keyframe(lock, frame);
+      ReferenceView reference;
+      {
+        const map::MapLock lock(*map_);
+        reference = reference_view(lock);
+      }
+      ok = track_reference_keyframe(reference, frame);  // no lock: on the copy
     }
     // Right after a relocalization there is no velocity, and the reference keyframe may be far
     // from the view: the last pose itself is the prediction (a camera that stopped).
@@ -406,16 +410,14 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   return true;
 }
 
-std::vector<optimize::PoseObservation> Tracking::pose_observations(const map::MapGuard& lock, const Frame& frame,
-                                                                  std::vector<size_t>& index) const {
-  map::expect_held(lock, *map_);  // point positions are written by local mapping
+std::vector<optimize::PoseObservation> Tracking::observations_at(const Frame& frame, const std::vector<const Vec3*>& p_w,
+                                                                std::vector<size_t>& index) const {
   std::vector<optimize::PoseObservation> obs;
   index.clear();
   const auto& f = *frame.features;
   for (size_t i = 0; i < frame.size(); ++i) {
-    const auto& p = frame.points[i];
-    if (!p || p->bad()) continue;
-    obs.push_back({p->position(), f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
+    if (!p_w[i]) continue;
+    obs.push_back({*p_w[i], f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
     index.push_back(i);
   }
   return obs;
@@ -428,22 +430,6 @@ int Tracking::solve_pose(Frame& frame, const std::vector<optimize::PoseObservati
   frame.T_c_w = T;
   for (size_t k = 0; k < index.size(); ++k) frame.outlier[index[k]] = r.outlier[k];
   return r.n_inliers;
-}
-
-int Tracking::optimize_and_discard(const map::MapGuard& lock, Frame& frame) {
-  std::vector<size_t> index;
-  const auto obs = pose_observations(lock, frame, index);
-  return solve_pose(frame, obs, index);
-}
-
-int Tracking::optimize_and_discard(Frame& frame) {
-  std::vector<size_t> index;
-  std::vector<optimize::PoseObservation> obs;
-  {
-    const map::MapLock lock(*map_);
-    obs = pose_observations(lock, frame, index);
-  }
-  return solve_pose(frame, obs, index);
 }
 
 Tracking::LastFrameView Tracking::last_frame_view(const map::MapGuard& lock) const {
@@ -506,14 +492,8 @@ int Tracking::search_from(const LastFrameView& view, Frame& frame, const SE3& T_
     return 0;
   }
   // The pose from the view's positions: no lock while it is solved.
-  std::vector<optimize::PoseObservation> obs;
   std::vector<size_t> index;
-  const auto& f = *frame.features;
-  for (size_t i = 0; i < frame.size(); ++i) {
-    if (!p_w[i]) continue;
-    obs.push_back({*p_w[i], f.undistorted_px[i], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(i)))]});
-    index.push_back(i);
-  }
+  const auto obs = observations_at(frame, p_w, index);
   const int inliers = solve_pose(frame, obs, index);
   for (size_t i = 0; i < frame.size(); ++i)
     if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
@@ -551,32 +531,56 @@ bool Tracking::track_with_motion_model(const LastFrameView& view, Frame& frame, 
   return inliers >= options_.min_inliers_motion;
 }
 
-bool Tracking::track_reference_keyframe(const map::MapGuard& lock, Frame& frame) {
-  if (!reference_kf_ || reference_kf_->bad()) return false;
-  frame.clear_matches();
+Tracking::ReferenceView Tracking::reference_view(const map::MapGuard& lock) const {
+  map::expect_held(lock, *map_);
+  ReferenceView v;
+  if (!reference_kf_ || reference_kf_->bad()) return v;
   const auto& kf = *reference_kf_;
+  v.id = kf.id();
+  v.features = kf.features_ptr();
+  if (kf.has_bow()) v.bow_groups = kf.bow_groups();
+  v.has_bow = kf.has_bow();
+  v.points.resize(kf.size());
+  v.p_w.resize(kf.size());
+  v.usable.assign(kf.size(), 0);
+  for (size_t i = 0; i < kf.size(); ++i) {
+    const auto& p = kf.point(i);
+    if (!p || p->bad()) continue;
+    v.points[i] = p;
+    v.p_w[i] = p->position();
+    v.usable[i] = 1;
+  }
+  return v;
+}
+
+bool Tracking::track_reference_keyframe(const ReferenceView& kf, Frame& frame) {
+  if (!kf.features) return false;
+  frame.clear_matches();
   // With a vocabulary, candidates share a vocabulary node (ORB-SLAM2's SearchByBoW); without one
   // every usable feature is in one group.
-  std::vector<uint8_t> usable1(kf.size(), 0);
-  for (size_t i = 0; i < kf.size(); ++i) usable1[i] = kf.point(i) && !kf.point(i)->bad();
   feature::GroupMatchOptions go;
   go.nn_ratio = options_.search.reference_nn_ratio;
   std::vector<feature::Match> matches;
-  if (kf.has_bow() && ensure_bow(frame)) {
-    matches = feature::match_by_groups(kf.features(), kf.bow_groups(), *frame.features, frame.bow->groups, go,
-                                       &usable1, nullptr);
+  if (kf.has_bow && ensure_bow(frame)) {
+    matches = feature::match_by_groups(*kf.features, kf.bow_groups, *frame.features, frame.bow->groups, go, &kf.usable,
+                                       nullptr);
   } else {
     feature::FeatureGroups g1, g2;
-    for (size_t i = 0; i < kf.size(); ++i)
-      if (usable1[i]) g1[0].push_back(static_cast<int>(i));
+    for (size_t i = 0; i < kf.usable.size(); ++i)
+      if (kf.usable[i]) g1[0].push_back(static_cast<int>(i));
     for (size_t i = 0; i < frame.size(); ++i) g2[0].push_back(static_cast<int>(i));
-    matches = feature::match_by_groups(kf.features(), g1, *frame.features, g2, go, &usable1, nullptr);
+    matches = feature::match_by_groups(*kf.features, g1, *frame.features, g2, go, &kf.usable, nullptr);
   }
-  spdlog::debug("frame {}: reference keyframe {} gives {} matches", frame.index, kf.id(), matches.size());
+  spdlog::debug("frame {}: reference keyframe {} gives {} matches", frame.index, kf.id, matches.size());
   if (static_cast<int>(matches.size()) < options_.search.reference_min_matches) return false;
-  for (const auto& m : matches) frame.points[static_cast<size_t>(m.i2)] = kf.point(static_cast<size_t>(m.i1));
+  std::vector<const Vec3*> p_w(frame.size(), nullptr);
+  for (const auto& m : matches) {
+    frame.points[static_cast<size_t>(m.i2)] = kf.points[static_cast<size_t>(m.i1)];
+    p_w[static_cast<size_t>(m.i2)] = &kf.p_w[static_cast<size_t>(m.i1)];
+  }
   frame.T_c_w = *last_frame_.T_c_w;
-  const int inliers = optimize_and_discard(lock, frame);
+  std::vector<size_t> index;
+  const int inliers = solve_pose(frame, observations_at(frame, p_w, index), index);
   for (size_t i = 0; i < frame.size(); ++i)
     if (frame.outlier[i]) frame.points[i].reset(), frame.outlier[i] = false;
   return inliers >= options_.min_inliers_motion;
@@ -626,28 +630,37 @@ void Tracking::update_local_map(const map::MapGuard& lock, const Frame& frame) {
   }
 }
 
-int Tracking::search_local_points(const map::MapGuard& lock, Frame& frame, int& in_view) {
+Tracking::LocalMapView Tracking::local_map_view(const map::MapGuard& lock, const Frame& frame) const {
   map::expect_held(lock, *map_);
-  std::vector<uint8_t> taken(frame.size(), 0);
+  LocalMapView v;
+  v.p_w.assign(frame.size(), std::nullopt);
   std::set<const map::MapPoint*> matched;
   for (size_t i = 0; i < frame.size(); ++i) {
-    if (frame.points[i]) {
-      taken[i] = 1;
-      matched.insert(frame.points[i].get());
-      frame.points[i]->increase_visible();
-    }
+    const auto& p = frame.points[i];
+    if (!p) continue;
+    matched.insert(p.get());
+    v.visible.push_back(p);
+    if (!p->bad()) v.p_w[i] = p->position();
   }
-  std::vector<feature::ProjectionQuery> queries;
-  std::vector<map::MapPointPtr> query_points;
   for (const auto& p : local_points_) {
     if (p->bad() || matched.count(p.get())) continue;
     const auto pred = predict_in_view(*p, *frame.T_c_w, *frame.features, camera_, options_.search.local_min_view_cos);
     if (!pred) continue;
-    p->increase_visible();
-    queries.push_back(projection_query(*p, *pred));
-    query_points.push_back(p);
+    v.visible.push_back(p);
+    v.predictions.push_back(*pred);
+    v.query_points.push_back(p);
+    v.query_p_w.push_back(p->position());
+    v.descriptors.push_back(p->descriptor());
   }
-  in_view = static_cast<int>(matched.size() + queries.size());
+  v.in_view = static_cast<int>(matched.size() + v.predictions.size());
+  return v;
+}
+
+int Tracking::search_local_points(LocalMapView& view, Frame& frame) const {
+  std::vector<uint8_t> taken(frame.size(), 0);
+  for (size_t i = 0; i < frame.size(); ++i) taken[i] = frame.points[i] != nullptr;
+  std::vector<feature::ProjectionQuery> queries;
+  for (size_t k = 0; k < view.predictions.size(); ++k) queries.push_back(projection_query(view.descriptors[k], view.predictions[k]));
   feature::ProjectionSearchOptions so;
   // A wider window right after relocalization, whose pose is less certain.
   so.radius = last_reloc_frame_ && frame.index < *last_reloc_frame_ + 2 ? options_.search.local_radius_after_reloc_px
@@ -657,22 +670,35 @@ int Tracking::search_local_points(const map::MapGuard& lock, Frame& frame, int& 
   so.nn_ratio = options_.search.local_nn_ratio;
   const auto m = feature::search_by_projection(queries, *frame.features, so, taken);
   int n = 0;
-  for (size_t k = 0; k < m.size(); ++k)
-    if (m[k] >= 0) frame.points[static_cast<size_t>(m[k])] = query_points[k], ++n;
+  for (size_t k = 0; k < m.size(); ++k) {
+    if (m[k] < 0) continue;
+    const auto i = static_cast<size_t>(m[k]);
+    frame.points[i] = view.query_points[k];
+    view.p_w[i] = view.query_p_w[k];
+    ++n;
+  }
   return n;
 }
 
 bool Tracking::track_local_map(Frame& frame, int& inliers, double& match_share) {
-  int found = 0, in_view = 0;
+  LocalMapView view;
   {
     const map::MapLock lock(*map_);
     update_local_map(lock, frame);
-    found = search_local_points(lock, frame, in_view);
+    view = local_map_view(lock, frame);
   }
-  inliers = optimize_and_discard(frame);
+  // The search and the pose on the copy, without the lock.
+  const int found = search_local_points(view, frame);
+  std::vector<const Vec3*> p_w(frame.size(), nullptr);
+  for (size_t i = 0; i < frame.size(); ++i)
+    if (view.p_w[i]) p_w[i] = &*view.p_w[i];
+  std::vector<size_t> index;
+  inliers = solve_pose(frame, observations_at(frame, p_w, index), index);
   spdlog::debug("frame {}: local map {} kfs {} points ({} in view), {} new matches, {} inliers", frame.index,
-                local_kfs_.size(), local_points_.size(), in_view, found, inliers);
+                local_kfs_.size(), local_points_.size(), view.in_view, found, inliers);
+  // The counters for culling, in one short batch.
   const map::MapLock lock(*map_);
+  for (const auto& p : view.visible) p->increase_visible();
   inliers = 0;
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& p = frame.points[i];
@@ -682,7 +708,7 @@ bool Tracking::track_local_map(Frame& frame, int& inliers, double& match_share) 
       if (p->n_observations() > 0) ++inliers;
     }
   }
-  match_share = in_view > 0 ? static_cast<double>(inliers) / in_view : 0.0;
+  match_share = view.in_view > 0 ? static_cast<double>(inliers) / view.in_view : 0.0;
   const bool after_reloc = last_reloc_frame_ && frame.index < *last_reloc_frame_ + static_cast<size_t>(options_.frame_rate_hz);
   return inliers >= (after_reloc ? options_.search.min_inliers_after_reloc : options_.min_inliers_tracking);
 }

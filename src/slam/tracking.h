@@ -25,6 +25,7 @@
 #include "slam/relocalizer.h"
 #include "slam/frame_match_log.h"
 #include "slam/local_mapping.h"
+#include "slam/map_search.h"
 #include "slam/options.h"
 
 namespace darkslam::slam {
@@ -91,7 +92,19 @@ class Tracking {
   // few and `widen`), then the pose optimized on the matches; returns the inliers (0: too few).
   int search_from(const LastFrameView& view, Frame& frame, const SE3& T_c_w, const feature::ProjectionSearchOptions& so,
                   bool widen);
-  bool track_reference_keyframe(const map::MapGuard& lock, Frame& frame);
+  // The reference keyframe's points as its BoW search and pose solve need them, copied under
+  // the map lock (features shared, bag-of-words groups copied); empty when it is gone.
+  struct ReferenceView {
+    uint64_t id = 0;
+    std::shared_ptr<const feature::FrameFeatures> features;
+    feature::FeatureGroups bow_groups;
+    bool has_bow = false;
+    std::vector<map::MapPointPtr> points;  // per keypoint (null: none or bad)
+    std::vector<Vec3> p_w;
+    std::vector<uint8_t> usable;
+  };
+  ReferenceView reference_view(const map::MapGuard& lock) const;
+  bool track_reference_keyframe(const ReferenceView& reference, Frame& frame);
   // match_share: inliers over the local-map points predicted in view.
   bool track_local_map(Frame& frame, int& inliers, double& match_share);
   // A relocalization must match the local map about as well as tracking did: a place that only
@@ -102,15 +115,26 @@ class Tracking {
   // Undoes a relocalization the local map did not confirm (back to lost, or to the new map).
   void abandon_relocalization(const Frame& frame, const std::string& why, TrackOutcome& out);
   void update_local_map(const map::MapGuard& lock, const Frame& frame);
-  // Matches local-map points by projection; in_view: the points predicted in view (matched or not).
-  int search_local_points(const map::MapGuard& lock, Frame& frame, int& in_view);
-  // Motion-only BA of the frame's matches; outliers flagged. With `lock`, under the caller's lock;
-  // without, the map is locked only to read the points' positions.
-  int optimize_and_discard(const map::MapGuard& lock, Frame& frame);
-  int optimize_and_discard(Frame& frame);
-  // The frame's matched points as pose observations (index: their keypoints).
-  std::vector<optimize::PoseObservation> pose_observations(const map::MapGuard& lock, const Frame& frame,
-                                                           std::vector<size_t>& index) const;
+  // The local map's search as tracking needs it, copied under the map lock: every point not yet
+  // matched that is predicted in view (prediction, descriptor, position), the positions of the
+  // frame's matches, and the points to count as visible (matched or predicted; in_view counts
+  // each once).
+  struct LocalMapView {
+    std::vector<PointPrediction> predictions;
+    std::vector<map::MapPointPtr> query_points;
+    std::vector<Vec3> query_p_w;
+    std::vector<map::Descriptor> descriptors;
+    std::vector<std::optional<Vec3>> p_w;  // per keypoint of the frame: its match's position
+    std::vector<map::MapPointPtr> visible;
+    int in_view = 0;
+  };
+  LocalMapView local_map_view(const map::MapGuard& lock, const Frame& frame) const;
+  // Matches the view's points by projection (no lock); their positions go into view.p_w.
+  int search_local_points(LocalMapView& view, Frame& frame) const;
+  // The frame's matches as pose observations at the given positions (per keypoint, null: no
+  // match; index: their keypoints).
+  std::vector<optimize::PoseObservation> observations_at(const Frame& frame, const std::vector<const Vec3*>& p_w,
+                                                         std::vector<size_t>& index) const;
   int solve_pose(Frame& frame, const std::vector<optimize::PoseObservation>& obs, const std::vector<size_t>& index) const;
   bool need_new_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);

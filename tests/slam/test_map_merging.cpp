@@ -144,10 +144,18 @@ TEST(MapMerging, RecoversAKnownSim3AndMovesTheMap) {
 
   // Merge A (the earlier map) into B (the current one): A's world moves by S_B_A.
   const size_t points_before = a.map->n_points() + b.map->n_points();
+  slam::EssentialGraphProblem graph;
   const slam::MapMergeEvent ev = [&] {
     const map::TwoMapLock lock(*a.map, *b.map);
-    return slam::merge_maps(lock, *a.map, b.map, match, test_camera());
+    return slam::merge_maps(lock, *a.map, b.map, match, test_camera(), graph);
   }();
+  EXPECT_EQ(graph.stats.nodes, 8u) << "the graph spans both parts";
+  slam::essential_graph_solve(graph);
+  {
+    const map::MapLock lock(*b.map);
+    slam::essential_graph_merge(lock, *b.map, graph);
+  }
+  EXPECT_EQ(graph.stats.keyframes_propagated, 0u);
   EXPECT_NEAR(ev.scale / S_B_A.scale(), 1.0, 0.01);
   EXPECT_EQ(ev.moved.keyframes, 4u);
   EXPECT_EQ(a.map->n_keyframes(), 0u);
