@@ -134,7 +134,7 @@ void KeyFrame::release_payload() {
   features_ = std::move(stub);
   points_ = {};  // also frees the culled points that only this keyframe still held
   bow_ = {};
-  bow_groups_ = {};
+  bow_groups_ = std::make_shared<const feature::FeatureGroups>();
   has_bow_ = false;
 }
 

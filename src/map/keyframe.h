@@ -85,12 +85,14 @@ class KeyFrame {
   // vocabulary.
   void set_bow(place::BowVector bow, feature::FeatureGroups groups) {
     bow_ = std::move(bow);
-    bow_groups_ = std::move(groups);
+    bow_groups_ = std::make_shared<const feature::FeatureGroups>(std::move(groups));
     has_bow_ = true;
   }
   bool has_bow() const { return has_bow_; }
   const place::BowVector& bow() const { return bow_; }
-  const feature::FeatureGroups& bow_groups() const { return bow_groups_; }
+  const feature::FeatureGroups& bow_groups() const { return *bow_groups_; }
+  // Shared and never changed once set: a reader may hold it without the map lock.
+  const std::shared_ptr<const feature::FeatureGroups>& bow_groups_ptr() const { return bow_groups_; }
 
   // Median depth of the observed points (scale normalization at initialization).
   double median_depth() const;
@@ -113,7 +115,7 @@ class KeyFrame {
   bool bad_ = false;
   SE3 T_c_parent_;
   place::BowVector bow_;
-  feature::FeatureGroups bow_groups_;
+  std::shared_ptr<const feature::FeatureGroups> bow_groups_ = std::make_shared<const feature::FeatureGroups>();
   bool has_bow_ = false;
 };
 

@@ -160,7 +160,13 @@ void LoopClosing::process(const std::shared_ptr<map::Map>& map, const map::KeyFr
     n_candidates = candidates.size();
     if (!candidates.empty()) copy = copy_for_verification(lock, kf, candidates);
   }
-  if (n_candidates > 0) loop = detector_.verify(copy, why);  // no lock: on the copy
+  if (n_candidates > 0) {  // no lock: on the copy
+    loop = detector_.verify(copy, [&](VerificationCopy& c, size_t i) {
+      const map::MapLock lock(*map);
+      const HoldTimer hold(longest_hold_ms_);
+      copy_neighbourhood(lock, c, i);
+    }, why);
+  }
   if (loop) {
     const map::MapLock lock(*map);
     const HoldTimer hold(longest_hold_ms_);
@@ -342,7 +348,13 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
       const auto candidates = grouped_candidates(lock, *other, kf->bow(), q);
       if (!candidates.empty()) copy = copy_for_verification(lock, kf, candidates), any = true;
     }
-    if (any) match = detector_.verify(copy, why);  // no lock: on the copy
+    if (any) {  // no lock: on the copy
+      match = detector_.verify(copy, [&](VerificationCopy& c, size_t i) {
+        const map::TwoMapLock lock(*map, *other);
+        const HoldTimer hold(longest_hold_ms_);
+        copy_neighbourhood(lock, c, i);
+      }, why);
+    }
     if (match) {
       const map::TwoMapLock lock(*map, *other);
       const HoldTimer hold(longest_hold_ms_);

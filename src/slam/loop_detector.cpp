@@ -88,24 +88,22 @@ int search_by_sim3(const VerificationCopy& copy, const KeyframeCopy& kf1, const 
 }
 
 // Copies a point once; returns its index.
-size_t copy_point(VerificationCopy& copy, std::unordered_map<const map::MapPoint*, size_t>& index,
-                  const map::MapPointPtr& p) {
-  const auto [it, inserted] = index.try_emplace(p.get(), copy.points.size());
+size_t copy_point(VerificationCopy& copy, const map::MapPointPtr& p) {
+  const auto [it, inserted] = copy.index.try_emplace(p.get(), copy.points.size());
   if (inserted) copy.points.push_back({p, p->geometry(), p->descriptor()});
   return it->second;
 }
 
-KeyframeCopy copy_keyframe(VerificationCopy& copy, std::unordered_map<const map::MapPoint*, size_t>& index,
-                           const map::KeyFramePtr& kf) {
+KeyframeCopy copy_keyframe(VerificationCopy& copy, const map::KeyFramePtr& kf) {
   KeyframeCopy c;
   c.keyframe = kf;
   c.T_c_w = kf->T_c_w();
   c.features = kf->features_ptr();
-  c.bow_groups = kf->bow_groups();
+  c.bow_groups = kf->bow_groups_ptr();
   c.point_of.assign(kf->size(), -1);
   for (size_t i = 0; i < kf->size(); ++i) {
     const auto& p = kf->point(i);
-    if (p && !p->bad()) c.point_of[i] = static_cast<int>(copy_point(copy, index, p));
+    if (p && !p->bad()) c.point_of[i] = static_cast<int>(copy_point(copy, p));
   }
   return c;
 }
@@ -186,29 +184,33 @@ std::vector<map::KeyFramePtr> LoopDetector::detect(const map::MapGuard& lock, co
 VerificationCopy copy_for_verification(const map::MapGuard& /*lock: the proof*/, const map::KeyFramePtr& kf,
                                        const std::vector<map::KeyFramePtr>& candidates) {
   VerificationCopy copy;
-  std::unordered_map<const map::MapPoint*, size_t> index;
-  copy.current = copy_keyframe(copy, index, kf);
+  copy.current = copy_keyframe(copy, kf);
   for (const auto& cand : candidates) {
-    if (cand->bad() || !cand->has_bow()) continue;
-    KeyframeCopy c = copy_keyframe(copy, index, cand);
-    // The loop side's points: those of the candidate and of its covisible keyframes.
-    std::set<size_t> seen;
-    std::vector<const map::KeyFrame*> loop_kfs{cand.get()};
-    for (const auto& [n, w] : cand->connections()) loop_kfs.push_back(n);
-    for (const map::KeyFrame* k : loop_kfs) {
-      if (k->bad()) continue;
-      for (const auto& p : k->points()) {
-        if (!p || p->bad()) continue;
-        const size_t j = copy_point(copy, index, p);
-        if (seen.insert(j).second) c.neighbourhood.push_back(j);
-      }
-    }
-    copy.candidates.push_back(std::move(c));
+    if (!cand->bad() && cand->has_bow()) copy.candidates.push_back(copy_keyframe(copy, cand));
   }
   return copy;
 }
 
-std::optional<LoopMatch> LoopDetector::verify(const VerificationCopy& copy, std::string& why) const {
+void copy_neighbourhood(const map::MapGuard& /*lock: the proof*/, VerificationCopy& copy, size_t c) {
+  // The loop side's points: those of the candidate and of its covisible keyframes.
+  copy.neighbourhood.clear();
+  const map::KeyFrame& cand = *copy.candidates[c].keyframe;
+  std::vector<const map::KeyFrame*> loop_kfs{&cand};
+  for (const auto& [n, w] : cand.connections()) loop_kfs.push_back(n);
+  std::vector<uint8_t> seen;
+  for (const map::KeyFrame* k : loop_kfs) {
+    if (k->bad()) continue;
+    for (const auto& p : k->points()) {
+      if (!p || p->bad()) continue;
+      const size_t j = copy_point(copy, p);
+      if (j >= seen.size()) seen.resize(j + 1, 0);
+      if (!seen[j]) seen[j] = 1, copy.neighbourhood.push_back(j);
+    }
+  }
+}
+
+std::optional<LoopMatch> LoopDetector::verify(VerificationCopy& copy, const NeighbourhoodCopier& fetch_neighbourhood,
+                                              std::string& why) const {
   const Mat33 K = camera_.K();
   const optimize::PinholeIntrinsics intr{camera_.fx(), camera_.fy(), camera_.cx(), camera_.cy()};
   const KeyframeCopy& kf = copy.current;
@@ -218,13 +220,14 @@ std::optional<LoopMatch> LoopDetector::verify(const VerificationCopy& copy, std:
     return copy.points[static_cast<size_t>(k.point(i))].geometry.p_w;
   };
   std::vector<std::string> notes;
-  for (const KeyframeCopy& cand : copy.candidates) {
+  for (size_t ci = 0; ci < copy.candidates.size(); ++ci) {
+    const KeyframeCopy& cand = copy.candidates[ci];
     const uint64_t cand_id = cand.keyframe->id();
     const auto& f2 = *cand.features;
     const auto usable2 = has_point(cand);
     feature::GroupMatchOptions go;
     go.nn_ratio = options_.bow_nn_ratio;
-    const auto bow_matches = feature::match_by_groups(f1, kf.bow_groups, f2, cand.bow_groups, go, &usable1, &usable2);
+    const auto bow_matches = feature::match_by_groups(f1, *kf.bow_groups, f2, *cand.bow_groups, go, &usable1, &usable2);
     if (static_cast<int>(bow_matches.size()) < options_.min_bow_matches) {
       notes.push_back(fmt::format("kf {} (frame {}): {} BoW matches", cand_id, cand.keyframe->frame_index(),
                                   bow_matches.size()));
@@ -283,6 +286,7 @@ std::optional<LoopMatch> LoopDetector::verify(const VerificationCopy& copy, std:
                                   refined.n_inliers));
       continue;
     }
+    fetch_neighbourhood(copy, ci);  // the caller locks; `cand` stays valid (no candidate is added)
     return accept(copy, cand, S_1_2, refined.n_inliers, [&] {
       std::vector<int> matched(kf.point_of.size(), -1);  // keypoint of kf -> point index
       for (size_t k = 0; k < sm.size(); ++k) {
@@ -306,7 +310,7 @@ std::optional<LoopMatch> LoopDetector::accept(const VerificationCopy& copy, cons
   loop.loop_keyframe = cand.keyframe;
   loop.sim3_inliers = sim3_inliers;
   loop.S_c_w = S_1_2 * Sim3(cand.T_c_w);
-  for (size_t j : cand.neighbourhood) loop.loop_points.push_back(copy.points[j].point);
+  for (size_t j : copy.neighbourhood) loop.loop_points.push_back(copy.points[j].point);
   // More matches by projecting the loop side's points with the corrected pose (ORB-SLAM2's
   // SearchByProjection with Scw, radius 10).
   std::vector<uint8_t> taken(matched.size(), 0);
@@ -317,7 +321,7 @@ std::optional<LoopMatch> LoopDetector::accept(const VerificationCopy& copy, cons
   const SE3 T_c_w = loop.S_c_w.to_se3();  // same pixels as S_c_w, centre in the loop's world
   std::vector<feature::ProjectionQuery> queries;
   std::vector<size_t> query_points;
-  for (size_t j : cand.neighbourhood) {
+  for (size_t j : copy.neighbourhood) {
     if (have.count(static_cast<int>(j))) continue;
     const auto& p = copy.points[j];
     const auto pred = predict_in_view(p.geometry, T_c_w, f1, camera_, 0.5);

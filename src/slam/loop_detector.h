@@ -13,6 +13,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <unordered_map>
 #include <optional>
 #include <set>
 #include <string>
@@ -49,21 +51,28 @@ struct VerificationCopy {
   struct Keyframe {
     map::KeyFramePtr keyframe;  // for the match and its id and frame index, which never change
     SE3 T_c_w;
-    std::shared_ptr<const feature::FrameFeatures> features;
-    feature::FeatureGroups bow_groups;
+    std::shared_ptr<const feature::FrameFeatures> features;        // shared: never changed
+    std::shared_ptr<const feature::FeatureGroups> bow_groups;      // shared: never changed
     std::vector<int> point_of;  // per keypoint: its point's index in `points`, -1 if none or bad
-    // A candidate's: the points of it and of its covisible keyframes (indices, each once).
-    std::vector<size_t> neighbourhood;
     int point(size_t keypoint) const { return point_of[keypoint]; }
   };
   std::vector<Point> points;
+  std::unordered_map<const map::MapPoint*, size_t> index;  // of `points` (each holds its point)
   Keyframe current;
   std::vector<Keyframe> candidates;  // those not bad and with a bag of words, in order
+  // The points of the accepted candidate and of its covisible keyframes (indices, each once),
+  // copied only for a candidate that passed the Sim(3) refinement.
+  std::vector<size_t> neighbourhood;
 };
 
 // `lock` holds the maps of `kf` and of the candidates.
 VerificationCopy copy_for_verification(const map::MapGuard& lock, const map::KeyFramePtr& kf,
                                        const std::vector<map::KeyFramePtr>& candidates);
+// Fills copy.neighbourhood for candidate `c` (`lock` holds its map).
+void copy_neighbourhood(const map::MapGuard& lock, VerificationCopy& copy, size_t c);
+// How verify() gets a neighbourhood: the caller locks the candidate's map and calls
+// copy_neighbourhood.
+using NeighbourhoodCopier = std::function<void(VerificationCopy& copy, size_t candidate)>;
 
 class LoopDetector {
  public:
@@ -72,9 +81,11 @@ class LoopDetector {
 
   // Consistent loop candidates for `kf` (empty: none); `lock` holds `map`.
   std::vector<map::KeyFramePtr> detect(const map::MapGuard& lock, const map::Map& map, const map::KeyFramePtr& kf);
-  // Geometric verification of the copied candidates, no lock needed; `why` says why none
-  // passed.
-  std::optional<LoopMatch> verify(const VerificationCopy& copy, std::string& why) const;
+  // Geometric verification of the copied candidates, without the lock except inside
+  // fetch_neighbourhood (once, for the candidate that passes the Sim(3) refinement); `why` says
+  // why none passed.
+  std::optional<LoopMatch> verify(VerificationCopy& copy, const NeighbourhoodCopier& fetch_neighbourhood,
+                                  std::string& why) const;
 
   // The vocabulary's L1 score of two bags of words.
   double score(const place::BowVector& a, const place::BowVector& b) const { return vocabulary_->score(a, b); }
@@ -89,7 +100,7 @@ class LoopDetector {
   // neighbourhood; the loop when there are enough.
   std::optional<LoopMatch> accept(const VerificationCopy& copy, const VerificationCopy::Keyframe& candidate,
                                   const Sim3& S_1_2, int sim3_inliers, std::vector<int> matched,
-                                  std::string& why) const;
+                                  std::string& why) const;  // copy.neighbourhood: the candidate's
 
   struct ConsistentGroup {
     std::set<uint64_t> keyframes;

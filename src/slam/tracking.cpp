@@ -538,7 +538,7 @@ Tracking::ReferenceView Tracking::reference_view(const map::MapGuard& lock) cons
   const auto& kf = *reference_kf_;
   v.id = kf.id();
   v.features = kf.features_ptr();
-  if (kf.has_bow()) v.bow_groups = kf.bow_groups();
+  v.bow_groups = kf.bow_groups_ptr();
   v.has_bow = kf.has_bow();
   v.points.resize(kf.size());
   v.p_w.resize(kf.size());
@@ -562,7 +562,7 @@ bool Tracking::track_reference_keyframe(const ReferenceView& kf, Frame& frame) {
   go.nn_ratio = options_.search.reference_nn_ratio;
   std::vector<feature::Match> matches;
   if (kf.has_bow && ensure_bow(frame)) {
-    matches = feature::match_by_groups(*kf.features, kf.bow_groups, *frame.features, frame.bow->groups, go, &kf.usable,
+    matches = feature::match_by_groups(*kf.features, *kf.bow_groups, *frame.features, frame.bow->groups, go, &kf.usable,
                                        nullptr);
   } else {
     feature::FeatureGroups g1, g2;
@@ -639,18 +639,24 @@ Tracking::LocalMapView Tracking::local_map_view(const map::MapGuard& lock, const
     const auto& p = frame.points[i];
     if (!p) continue;
     matched.insert(p.get());
-    v.visible.push_back(p);
+    v.visible.push_back(p.get());
     if (!p->bad()) v.p_w[i] = p->position();
   }
-  for (const auto& p : local_points_) {
-    if (p->bad() || matched.count(p.get())) continue;
-    const auto pred = predict_in_view(*p, *frame.T_c_w, *frame.features, camera_, options_.search.local_min_view_cos);
+  v.visible.reserve(matched.size() + local_points_.size());
+  v.predictions.reserve(local_points_.size());
+  v.query_points.reserve(local_points_.size());
+  v.query_p_w.reserve(local_points_.size());
+  v.descriptors.reserve(local_points_.size());
+  for (size_t k = 0; k < local_points_.size(); ++k) {
+    map::MapPoint& p = *local_points_[k];
+    if (p.bad() || matched.count(&p)) continue;
+    const auto pred = predict_in_view(p, *frame.T_c_w, *frame.features, camera_, options_.search.local_min_view_cos);
     if (!pred) continue;
-    v.visible.push_back(p);
+    v.visible.push_back(&p);
     v.predictions.push_back(*pred);
-    v.query_points.push_back(p);
-    v.query_p_w.push_back(p->position());
-    v.descriptors.push_back(p->descriptor());
+    v.query_points.push_back(k);
+    v.query_p_w.push_back(p.position());
+    v.descriptors.push_back(p.descriptor());
   }
   v.in_view = static_cast<int>(matched.size() + v.predictions.size());
   return v;
@@ -673,7 +679,7 @@ int Tracking::search_local_points(LocalMapView& view, Frame& frame) const {
   for (size_t k = 0; k < m.size(); ++k) {
     if (m[k] < 0) continue;
     const auto i = static_cast<size_t>(m[k]);
-    frame.points[i] = view.query_points[k];
+    frame.points[i] = local_points_[view.query_points[k]];
     view.p_w[i] = view.query_p_w[k];
     ++n;
   }
@@ -698,7 +704,7 @@ bool Tracking::track_local_map(Frame& frame, int& inliers, double& match_share) 
                 local_kfs_.size(), local_points_.size(), view.in_view, found, inliers);
   // The counters for culling, in one short batch.
   const map::MapLock lock(*map_);
-  for (const auto& p : view.visible) p->increase_visible();
+  for (map::MapPoint* p : view.visible) p->increase_visible();
   inliers = 0;
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& p = frame.points[i];

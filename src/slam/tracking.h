@@ -93,11 +93,11 @@ class Tracking {
   int search_from(const LastFrameView& view, Frame& frame, const SE3& T_c_w, const feature::ProjectionSearchOptions& so,
                   bool widen);
   // The reference keyframe's points as its BoW search and pose solve need them, copied under
-  // the map lock (features shared, bag-of-words groups copied); empty when it is gone.
+  // the map lock (features and bag-of-words groups shared); empty when it is gone.
   struct ReferenceView {
     uint64_t id = 0;
     std::shared_ptr<const feature::FrameFeatures> features;
-    feature::FeatureGroups bow_groups;
+    std::shared_ptr<const feature::FeatureGroups> bow_groups;
     bool has_bow = false;
     std::vector<map::MapPointPtr> points;  // per keypoint (null: none or bad)
     std::vector<Vec3> p_w;
@@ -119,13 +119,15 @@ class Tracking {
   // matched that is predicted in view (prediction, descriptor, position), the positions of the
   // frame's matches, and the points to count as visible (matched or predicted; in_view counts
   // each once).
+  // Points by raw pointer or by index into local_points_: local_points_ and the frame's matches
+  // hold them until the counters are written back.
   struct LocalMapView {
     std::vector<PointPrediction> predictions;
-    std::vector<map::MapPointPtr> query_points;
+    std::vector<size_t> query_points;  // index into local_points_
     std::vector<Vec3> query_p_w;
     std::vector<map::Descriptor> descriptors;
     std::vector<std::optional<Vec3>> p_w;  // per keypoint of the frame: its match's position
-    std::vector<map::MapPointPtr> visible;
+    std::vector<map::MapPoint*> visible;
     int in_view = 0;
   };
   LocalMapView local_map_view(const map::MapGuard& lock, const Frame& frame) const;
