@@ -109,7 +109,7 @@ fs::path ensure_dark_benchmark(const std::string& level, const DataOptions& o) {
   spdlog::info("bench: building the dark benchmark into {} with {} (about 2 minutes; log {})", dir.string(),
                tool.string(), log.string());
   ChildJob job;
-  job.argv = {"/bin/sh", tool.string(), dir.string()};
+  job.argv = {"/bin/bash", tool.string(), dir.string()};  // a bash script (arrays, pipefail), not POSIX sh
   job.log_file = log;
   job.own_process_group = false;  // Ctrl-C reaches the tool's Python workers too
   const ChildResult r = run_child(job, o.should_stop);

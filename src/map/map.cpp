@@ -14,7 +14,8 @@ void Map::erase_keyframe(const KeyFrame* kf) {
   const auto it = keyframes_.find(kf->id());
   if (it == keyframes_.end()) return;
   if (database_) database_->erase(kf->id());
-  retired_keyframes_.push_back(it->second);
+  assert(kf->bad() && kf->parent());  // set_bad() fixed its parent and its pose relative to it
+  if (kf->parent()) retired_[kf->id()] = {kf->parent()->id(), kf->T_c_parent()};
   keyframes_.erase(it);
 }
 void Map::erase_point(const MapPoint* p) { points_.erase(p->id()); }
@@ -27,6 +28,29 @@ std::map<uint64_t, KeyFramePtr> Map::take_keyframes(const MapGuard& lock) {
 std::unordered_map<uint64_t, MapPointPtr> Map::take_points(const MapGuard& lock) {
   expect_held(lock, *this);
   return std::exchange(points_, {});
+}
+
+std::unordered_map<uint64_t, RetiredKeyframe> Map::take_retired(const MapGuard& lock) {
+  expect_held(lock, *this);
+  return std::exchange(retired_, {});
+}
+
+void Map::adopt_retired(const MapGuard& lock, const std::unordered_map<uint64_t, RetiredKeyframe>& retired) {
+  expect_held(lock, *this);
+  retired_.insert(retired.begin(), retired.end());
+}
+
+std::optional<SE3> Map::pose_from(const MapGuard& lock, uint64_t id, const SE3& T_c_k) const {
+  expect_held(lock, *this);
+  SE3 T = T_c_k;
+  // Parents have smaller ids than their children, so the climb ends.
+  for (;;) {
+    if (const auto it = keyframes_.find(id); it != keyframes_.end()) return T * it->second->T_c_w();
+    const auto r = retired_.find(id);
+    if (r == retired_.end()) return std::nullopt;
+    T = T * r->second.T_c_parent;
+    id = r->second.parent_id;
+  }
 }
 
 KeyFramePtr Map::keyframe(uint64_t id) const {

@@ -1,11 +1,15 @@
 // The map: owner of keyframes and map points.
 //
 // Locking scheme (one lock, see ../shared/DESIGN.md): a single mutex guards every mutable field
-// of the map, its keyframes and its points. Tracking holds it while it reads the local map and
-// while it inserts a keyframe; local mapping holds it while it changes the map, and releases it
-// while Ceres solves (it copies the problem out and writes the result back, skipping entities
-// that became bad meanwhile). Objects are shared_ptr-owned, so a reference kept by a frame stays
-// valid after the map drops the object (it is then marked bad()).
+// of the map, its keyframes and its points. Searches and solvers run on copies, not under it:
+// tracking copies the last frame's, the reference keyframe's and the local map's points under
+// it, searches and solves without it, and writes its counters back under it; relocalization and
+// loop verification copy their candidates; local BA, global BA and the essential graph copy the
+// problem out, solve without the lock and write the result back (snapshot -> solve -> merge),
+// skipping entities that became bad meanwhile. Local mapping's point fusion and culling, and a
+// loop's or merge's move of the map, change the map under it. Objects are shared_ptr-owned, so
+// a reference kept by a frame or a copy stays valid after the map drops the object (it is then
+// marked bad()).
 #pragma once
 
 #include <atomic>
@@ -14,6 +18,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <utility>
 #include <unordered_map>
 #include <vector>
@@ -25,6 +30,14 @@
 namespace darkslam::map {
 
 class Map;
+
+// What the trajectory needs of a culled keyframe: its pose relative to its parent when it was
+// culled (ORB-SLAM2's mTcp), and the parent. Poses kept relative to it are recomposed through
+// these (Map::pose_from).
+struct RetiredKeyframe {
+  uint64_t parent_id = 0;
+  SE3 T_c_parent;
+};
 
 // Proof that this thread holds a map's mutex. The only way to lock a map is to make a MapLock
 // (or a TwoMapLock), and a function that needs the lock takes one (`const MapGuard&`), so the
@@ -104,19 +117,23 @@ class Map {
     merged_into_ = m;
     merged_scale_ = scale;
   }
-  // Moves every keyframe (retired ones too) and point out (for merging), leaving the map empty.
+  // Moves every keyframe, culled keyframe's entry and point out (for merging), leaving the map
+  // empty.
   std::map<uint64_t, KeyFramePtr> take_keyframes(const MapGuard& lock);
   std::unordered_map<uint64_t, MapPointPtr> take_points(const MapGuard& lock);
-  std::vector<KeyFramePtr> take_retired_keyframes() { return std::exchange(retired_keyframes_, {}); }
-  void adopt_retired_keyframes(const std::vector<KeyFramePtr>& kfs) {
-    retired_keyframes_.insert(retired_keyframes_.end(), kfs.begin(), kfs.end());
-  }
+  std::unordered_map<uint64_t, RetiredKeyframe> take_retired(const MapGuard& lock);
+  void adopt_retired(const MapGuard& lock, const std::unordered_map<uint64_t, RetiredKeyframe>& retired);
+  // T_c_w of a camera whose pose is T_c_k relative to keyframe `id`: through the culled
+  // keyframes' poses relative to their parents up to one still in the map; nullopt when the map
+  // never held `id`.
+  std::optional<SE3> pose_from(const MapGuard& lock, uint64_t id, const SE3& T_c_k) const;
+  size_t n_retired() const { return retired_.size(); }
 
   // A keyframe with its bag of words set also enters the database; erasing takes it out.
   void add_keyframe(const KeyFramePtr& kf);
   void add_point(const MapPointPtr& p);
-  // The keyframe leaves the map but stays allocated (raw KeyFrame* links elsewhere, e.g. in a
-  // snapshot taken before the lock was released, must stay valid); see retired_keyframes_.
+  // A culled keyframe (after KeyFrame::set_bad) leaves the map; what the trajectory needs of it
+  // stays in a small table (RetiredKeyframe), and the object is freed once nothing else holds it.
   void erase_keyframe(const KeyFrame* kf);
   void erase_point(const MapPoint* p);
 
@@ -142,7 +159,7 @@ class Map {
   double merged_scale_ = 1.0;
   std::map<uint64_t, KeyFramePtr> keyframes_;
   std::unordered_map<uint64_t, MapPointPtr> points_;
-  std::vector<KeyFramePtr> retired_keyframes_;
+  std::unordered_map<uint64_t, RetiredKeyframe> retired_;  // culled keyframes, by id
   std::vector<MapPointPtr> reference_points_;
 };
 

@@ -10,9 +10,14 @@
 //   essential_graph_snapshot()  the nodes and edges, and which node carries each point (locked);
 //   essential_graph_solve()     the pose-graph optimization on that copy (no lock);
 //   essential_graph_merge()     poses and points follow their nodes (locked; the caller keeps
-//                               local mapping paused from the snapshot on). Keyframes created
-//                               meanwhile follow their spanning-tree parent, points their
-//                               reference keyframe.
+//                               local mapping paused from the snapshot on, so no keyframe
+//                               enters or leaves the map meanwhile: one that tracking makes
+//                               waits in mapping's queue). Should one have entered, it follows
+//                               its spanning-tree parent and its points their reference
+//                               keyframe, as in global BA's merge.
+// Between snapshot and merge tracking sees the loop's covisible group already moved and the
+// rest of the map not yet optimized (as ORB-SLAM2's tracking can, between CorrectLoop's
+// correction and OptimizeEssentialGraph's result).
 #pragma once
 
 #include <cstdint>

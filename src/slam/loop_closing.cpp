@@ -75,7 +75,7 @@ LoopClosureEvent loop_event(const map::MapGuard& lock, const map::Map& map, cons
     if (prev) ev.turned_deg += q.angularDistance(*prev) * kRadToDeg;
     prev = q;
   }
-  ev.rotation_deg = loop.S_c_w.quat().angularDistance(loop.keyframe->T_c_w().quat()) * kRadToDeg;
+  ev.rotation_deg = loop.S_c_w.quat().angularDistance(loop.T_c_w.quat()) * kRadToDeg;
   return ev;
 }
 
@@ -218,6 +218,7 @@ namespace {
 
 struct GroupCorrection {
   EssentialGraphInput graph;
+  std::vector<map::MapPointPtr> moved_points;  // keeps graph.point_corrected_by's keys alive
   size_t group = 0;
   int fused = 0;
   size_t links = 0;
@@ -246,7 +247,7 @@ GroupCorrection correct_group(const map::MapGuard& lock, map::Map& map, const Lo
     eg.uncorrected_S_c_w[k] = Sim3(T_k_w);
     eg.corrected_S_c_w[k] = k == kf ? loop.S_c_w : Sim3(T_k_w * T_w_c) * loop.S_c_w;
   }
-  std::vector<map::MapPointPtr> moved_points;
+  std::vector<map::MapPointPtr>& moved_points = out.moved_points;
   for (map::KeyFrame* k : group) {
     const Sim3 S_w_corrected = eg.corrected_S_c_w[k].inverse();
     const Sim3& S_k_w = eg.uncorrected_S_c_w[k];
@@ -358,6 +359,7 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
     if (match) {
       const map::TwoMapLock lock(*map, *other);
       const HoldTimer hold(longest_hold_ms_);
+      if (kf->bad()) return false;
       confirmed = confirm_in_covisible(lock, *match, camera_, static_cast<size_t>(mo.covisibles_checked), mo.min_matches);
     }
     if (!match) {

@@ -192,6 +192,12 @@ VerificationCopy copy_for_verification(const map::MapGuard& /*lock: the proof*/,
 }
 
 void copy_neighbourhood(const map::MapGuard& /*lock: the proof*/, VerificationCopy& copy, size_t c) {
+  // A bundle adjustment may have moved the map since the first copy: what the projection reads
+  // is taken again, so that poses and points are of one moment (as one lock over the whole
+  // verification gave). Camera-frame coordinates, which the Sim(3) relates, barely change.
+  copy.current.T_c_w = copy.current.keyframe->T_c_w();
+  copy.candidates[c].T_c_w = copy.candidates[c].keyframe->T_c_w();
+  for (auto& p : copy.points) p.geometry = p.point->geometry(), p.descriptor = p.point->descriptor();
   // The loop side's points: those of the candidate and of its covisible keyframes.
   copy.neighbourhood.clear();
   const map::KeyFrame& cand = *copy.candidates[c].keyframe;
@@ -310,6 +316,7 @@ std::optional<LoopMatch> LoopDetector::accept(const VerificationCopy& copy, cons
   loop.loop_keyframe = cand.keyframe;
   loop.sim3_inliers = sim3_inliers;
   loop.S_c_w = S_1_2 * Sim3(cand.T_c_w);
+  loop.T_c_w = kf.T_c_w;
   for (size_t j : copy.neighbourhood) loop.loop_points.push_back(copy.points[j].point);
   // More matches by projecting the loop side's points with the corrected pose (ORB-SLAM2's
   // SearchByProjection with Scw, radius 10).

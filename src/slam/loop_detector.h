@@ -32,6 +32,7 @@ struct LoopMatch {
   map::KeyFramePtr keyframe;  // the current keyframe
   map::KeyFramePtr loop_keyframe;
   Sim3 S_c_w;  // the current keyframe's pose in the loop keyframe's world (its corrected pose)
+  SE3 T_c_w;   // its pose in its own map when the match was verified (what S_c_w corrects)
   std::vector<map::MapPointPtr> matched;      // per keypoint of the current keyframe: a loop point or null
   std::vector<map::MapPointPtr> loop_points;  // points of the loop keyframe and its covisible keyframes
   int sim3_inliers = 0;

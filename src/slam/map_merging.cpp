@@ -31,7 +31,10 @@ MapMoveCounts move_map(const map::TwoMapLock& lock, map::Map& from, const std::s
     into->add_keyframe(kf);
     ++n.keyframes;
   }
-  for (const auto& kf : from.take_retired_keyframes()) kf->move_to_world(S_from_into);
+  // The culled keyframes' poses relative to their parents, in into's units.
+  auto retired = from.take_retired(lock);
+  for (auto& [id, r] : retired) r.T_c_parent = SE3(r.T_c_parent.quat(), r.T_c_parent.translation() / S_from_into.scale());
+  into->adopt_retired(lock, retired);
   for (const auto& [id, p] : from.take_points(lock)) {
     p->set_position(S_into_from * p->position());
     into->add_point(p);

@@ -55,10 +55,10 @@ double MotionBound::max_turn_rate() const {
   return w;
 }
 
-std::string MotionBound::check(int map_id, const SE3& T_c_w, int64_t t_ns) const {
-  if (options_.speed_factor <= 0 || !has_last_ || map_id != map_id_ || samples_.empty()) return {};
+std::string MotionBound::check(const map::MapGuard& lock, const map::Map& map, const SE3& T_c_w, int64_t t_ns) const {
+  if (options_.speed_factor <= 0 || !has_last_ || map.id() != map_id_ || samples_.empty()) return {};
   // The last pose as the map holds it now (bundle adjustment and loops move its keyframe).
-  const SE3 last = pose_from_reference(*reference_, T_c_r_);
+  const SE3 last = pose_from_reference(lock, map, *reference_, T_c_r_);
   const double dt = std::max(0.0, static_cast<double>(t_ns - last_t_ns_) * 1e-9);
   const double depth = std::max(0.0, reference_->median_depth());
   const double reach = options_.speed_factor * max_speed() * dt + options_.depth_share * depth;

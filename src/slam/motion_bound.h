@@ -19,6 +19,7 @@
 
 #include "common/types.h"
 #include "map/keyframe.h"
+#include "map/map.h"
 
 namespace darkslam::slam {
 
@@ -44,9 +45,9 @@ class MotionBound {
   // Forgets the speeds (a new map: they are in another map's units).
   void reset();
 
-  // Empty when a camera at T_c_w in map `map_id` at t_ns is reachable from the last tracked
-  // frame of that map (or when there is none), else why not. The caller holds the map mutex.
-  std::string check(int map_id, const SE3& T_c_w, int64_t t_ns) const;
+  // Empty when a camera at T_c_w in `map` at t_ns is reachable from the last tracked frame of
+  // that map (or when there is none), else why not. `lock` holds `map`.
+  std::string check(const map::MapGuard& lock, const map::Map& map, const SE3& T_c_w, int64_t t_ns) const;
 
   double max_speed() const;        // map units per second, over the window
   double max_turn_rate() const;    // radians per second, over the window

@@ -94,8 +94,9 @@ FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index, Ext
   r.outcome = tracking_->track(Frame(index, t_ns, std::move(features)));
   if (r.outcome.state == io::TrackingState::Ok && r.outcome.T_c_w) {
     r.T_w_c = r.outcome.T_c_w->inverse();
-    tracked_.push_back({t_ns, r.outcome.reference_keyframe, r.outcome.T_c_r, tracking_->map(),
-                        match_log_.append(r.outcome.matches)});
+    tracked_.push_back({t_ns,
+                        r.outcome.reference_keyframe ? std::optional(r.outcome.reference_keyframe->id()) : std::nullopt,
+                        r.outcome.T_c_r, tracking_->map(), match_log_.append(r.outcome.matches)});
   }
   r.track_ms = clock.elapsed_ms();
   return r;
@@ -185,12 +186,12 @@ io::Trajectory System::frame_trajectory(std::optional<int> map_id, bool refine) 
   int frame_map = -1;
   for (const auto& f : tracked_) {
     if (!counts(f, frame_map) || frame_map != id) continue;
-    t.push_back({f.t_ns, final_pose(f, refine).inverse()});
+    if (const auto T_c_w = final_pose(f, refine)) t.push_back({f.t_ns, T_c_w->inverse()});
   }
   return t;
 }
 
-SE3 System::final_pose(const TrackedFrame& f, bool refine) const {
+std::optional<SE3> System::final_pose(const TrackedFrame& f, bool refine) const {
   // As many matches as tracking needs (DarkSLAM.tracking.minInliers).
   const size_t kMinMatches = static_cast<size_t>(options_.min_inliers_tracking);
   std::vector<optimize::PoseObservation> obs;
@@ -198,7 +199,9 @@ SE3 System::final_pose(const TrackedFrame& f, bool refine) const {
   const MapNow now = map_now(f.map);
   {
     const map::MapLock lock(*now.map);
-    T_c_w = pose_from_reference(*f.reference, SE3(f.T_c_r.quat(), f.T_c_r.translation() * now.scale));
+    const auto T = now.map->pose_from(lock, *f.reference, SE3(f.T_c_r.quat(), f.T_c_r.translation() * now.scale));
+    if (!T) return std::nullopt;
+    T_c_w = *T;
     if (!refine || f.matches.count < kMinMatches) return T_c_w;
     const auto& inv_sigma2 = extractor_.levels().inv_sigma2;
     const std::vector<FrameMatch> matches = match_log_.read(f.matches);

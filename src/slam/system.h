@@ -157,7 +157,7 @@ class System {
   std::unique_ptr<Tracking> tracking_;
   struct TrackedFrame {
     int64_t t_ns;
-    map::KeyFramePtr reference;
+    std::optional<uint64_t> reference;    // its reference keyframe's id (a culled one's too)
     SE3 T_c_r;
     std::shared_ptr<const map::Map> map;  // the map it was tracked in (for the matches' points)
     FrameMatchLog::Span matches;          // in match_log_; none unless refine_frame_poses
@@ -172,7 +172,8 @@ class System {
   bool counts(const TrackedFrame& f, int& map_id) const;  // false for frames of a map given up
   // T_c_w recomposed from the reference keyframe, then (refine_frame_poses) optimized against the
   // matched points' final positions when enough of them remain.
-  SE3 final_pose(const TrackedFrame& f, bool refine) const;
+  // nullopt when the frame's map does not know its reference keyframe (it never entered it).
+  std::optional<SE3> final_pose(const TrackedFrame& f, bool refine) const;
   void final_bundle_adjustment();
   std::vector<TrackedFrame> tracked_;
   FrameMatchLog match_log_;  // the tracked frames' matches, on disk

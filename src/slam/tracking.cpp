@@ -65,8 +65,8 @@ void Tracking::start_new_map(const std::string& why) {
 }
 
 PoseCheck Tracking::reachable(const map::Map& m, const Frame& frame) const {
-  return [this, id = m.id(), t_ns = frame.t_ns](const map::MapGuard&, const SE3& T_c_w) {
-    return motion_bound_.check(id, T_c_w, t_ns);
+  return [this, &m, t_ns = frame.t_ns](const map::MapGuard& lock, const SE3& T_c_w) {
+    return motion_bound_.check(lock, m, T_c_w, t_ns);
   };
 }
 
@@ -271,7 +271,7 @@ void Tracking::observe_motion(const Frame& frame) {
 void Tracking::update_last_frame(const map::MapGuard& lock) {
   map::expect_held(lock, *map_);
   if (last_frame_.T_c_w && last_frame_.reference_keyframe) {
-    last_frame_.T_c_w = pose_from_reference(*last_frame_.reference_keyframe, last_T_c_r_);
+    last_frame_.T_c_w = pose_from_reference(lock, *map_, *last_frame_.reference_keyframe, last_T_c_r_);
   }
   for (auto& p : last_frame_.points) {
     while (p && p->bad() && p->replaced_by()) p = p->replaced_by();

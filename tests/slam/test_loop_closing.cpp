@@ -45,23 +45,31 @@ TEST(ReferencePose, FollowsItsKeyframeAndItsParentOnceCulled) {
   auto kf2 = std::make_shared<map::KeyFrame>(2, 9, 9, features(4), pose(0.2, Vec3(-0.4, 0, 0.1)));
   kf1->set_parent(kf0.get());
   kf2->set_parent(kf1.get());
+  for (const auto& kf : {kf0, kf1, kf2}) m.add_keyframe(kf);
+  const map::MapLock lock(m);
   const SE3 T_c_w = pose(0.15, Vec3(-0.3, 0.05, 0));
   const SE3 T_c_r = T_c_w * kf1->T_c_w().inverse();
-  EXPECT_LT(distance(slam::pose_from_reference(*kf1, T_c_r), T_c_w), 1e-12);
+  EXPECT_LT(distance(slam::pose_from_reference(lock, m, *kf1, T_c_r), T_c_w), 1e-12);
 
   // A correction moves kf1: the frame moves with it.
   const SE3 correction = pose(0.05, Vec3(0.1, 0, 0));
   kf1->set_pose(kf1->T_c_w() * correction);
-  EXPECT_LT(distance(slam::pose_from_reference(*kf1, T_c_r), T_c_w * correction), 1e-12);
+  EXPECT_LT(distance(slam::pose_from_reference(lock, m, *kf1, T_c_r), T_c_w * correction), 1e-12);
 
   // kf1 is culled, then kf0 moves: the frame follows kf0 through kf1's pose relative to it.
-  const SE3 T_c_w_now = slam::pose_from_reference(*kf1, T_c_r);
+  const SE3 T_c_w_now = slam::pose_from_reference(lock, m, *kf1, T_c_r);
   kf1->set_bad();
+  m.erase_keyframe(kf1.get());
   ASSERT_TRUE(kf1->bad());
   EXPECT_EQ(kf2->parent(), kf0.get()) << "the child joins the grandparent";
   const SE3 move0 = pose(-0.1, Vec3(0, 0.2, 0));
   kf0->set_pose(kf0->T_c_w() * move0);
-  EXPECT_LT(distance(slam::pose_from_reference(*kf1, T_c_r), T_c_w_now * move0), 1e-12);
+  EXPECT_LT(distance(slam::pose_from_reference(lock, m, *kf1, T_c_r), T_c_w_now * move0), 1e-12);
+  // ... also once kf1 itself is freed: the map's table has what the climb needs.
+  kf1.reset();
+  const auto T = m.pose_from(lock, 1, T_c_r);
+  ASSERT_TRUE(T.has_value());
+  EXPECT_LT(distance(*T, T_c_w_now * move0), 1e-12);
 }
 
 TEST(LocalMapping, PauseIsAcknowledgedAndStopsKeyframeIntake) {

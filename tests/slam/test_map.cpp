@@ -68,7 +68,7 @@ TEST(Map, CovisibilityWeightsAndSpanningTree) {
   EXPECT_FALSE(kfs[0]->bad());
 }
 
-TEST(Map, ACulledKeyframeFreesItsFeaturesPointsAndWordsButKeepsItsPoseToItsParent) {
+TEST(Map, ACulledKeyframeIsFreedAndItsPoseToItsParentKeptInTheMapsTable) {
   Map m(0);
   std::vector<KeyFramePtr> kfs;
   for (int k = 0; k < 3; ++k) {
@@ -105,10 +105,13 @@ TEST(Map, ACulledKeyframeFreesItsFeaturesPointsAndWordsButKeepsItsPoseToItsParen
   EXPECT_TRUE(kfs[1]->features().empty());
   EXPECT_EQ(kfs[1]->features().levels.n_levels, 8);
   EXPECT_TRUE(kfs[1]->features().features_in_area(320, 240, 100).empty());
-  // What the trajectory needs is kept: a frame kept relative to kf1 follows kf0 afterwards.
+  // What the trajectory needs is kept in the map's table: a frame kept relative to kf1 follows
+  // kf0 afterwards, also once the keyframe object itself is gone.
+  const map::MapLock lock(m);
+  EXPECT_EQ(m.n_retired(), 1u);
   const SE3 T_c_c1(Quat(Eigen::AngleAxisd(0.05, Vec3::UnitX())), Vec3(0.02, 0, 0));
   const SE3 before = T_c_c1 * T_c1_w;
-  const SE3 after = slam::pose_from_reference(*kfs[1], T_c_c1);
+  const SE3 after = slam::pose_from_reference(lock, m, *kfs[1], T_c_c1);
   EXPECT_LT((after.translation() - before.translation()).norm(), 1e-12);
   EXPECT_LT(after.quat().angularDistance(before.quat()), 1e-12);
   // The points stay consistent: seen by kf0 and kf2 only.
@@ -116,6 +119,17 @@ TEST(Map, ACulledKeyframeFreesItsFeaturesPointsAndWordsButKeepsItsPoseToItsParen
     EXPECT_FALSE(p->is_in(kfs[1].get()));
     EXPECT_EQ(p->n_observations(), 2);
   }
+  const uint64_t id1 = kfs[1]->id();
+  const std::weak_ptr<KeyFrame> weak_kf1 = kfs[1];
+  kfs[1].reset();
+  EXPECT_TRUE(weak_kf1.expired()) << "nothing in the map holds a culled keyframe";
+  const SE3 move0(Quat(Eigen::AngleAxisd(-0.1, Vec3::UnitZ())), Vec3(0, 0.2, 0));
+  kfs[0]->set_pose(kfs[0]->T_c_w() * move0);
+  const auto moved = m.pose_from(lock, id1, T_c_c1);
+  ASSERT_TRUE(moved.has_value());
+  EXPECT_LT(((*moved).translation() - (before * move0).translation()).norm(), 1e-12);
+  EXPECT_LT((*moved).quat().angularDistance((before * move0).quat()), 1e-12);
+  EXPECT_FALSE(m.pose_from(lock, 99, T_c_c1).has_value()) << "an id the map never held";
 }
 
 TEST(MapPoint, RepresentativeDescriptorAndScaleRange) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "map/keyframe.h"
+#include "map/map.h"
 #include "map/map_point.h"
 #include "slam/motion_bound.h"
 
@@ -42,11 +43,19 @@ int64_t drive(slam::MotionBound& bound, const map::KeyFramePtr& kf, int map_id =
   return t;
 }
 
+// The check in a map of id `map_id` (the keyframes of these tests are in none; not culled, so
+// the map's table is not read).
+std::string check(const slam::MotionBound& bound, int map_id, const SE3& T_c_w, int64_t t_ns) {
+  const map::Map m(map_id);
+  const map::MapLock lock(m);
+  return bound.check(lock, m, T_c_w, t_ns);
+}
+
 }  // namespace
 
 TEST(MotionBound, WithoutATrackedFrameEveryPoseIsReachable) {
   slam::MotionBound bound;
-  EXPECT_EQ(bound.check(0, camera_at(Vec3(100, 0, 0)), 0), "");
+  EXPECT_EQ(check(bound, 0, camera_at(Vec3(100, 0, 0)), 0), "");
 }
 
 TEST(MotionBound, MeasuresTheSpeedsItWasSeenMovingAt) {
@@ -63,11 +72,11 @@ TEST(MotionBound, RejectsAPoseFartherThanTheCameraCanHaveMovedAndWidensWithTheTi
   const double yaw_last = 0.2 * x_last;
   // 0.2 s after the last frame: up to 0.6 units away.
   const int64_t t = t_last + 4 * kFrameNs;
-  EXPECT_EQ(bound.check(0, camera_at(Vec3(x_last + 0.5, 0, 0), yaw_last), t), "");
-  const std::string why = bound.check(0, camera_at(Vec3(x_last, 0.8, 0), yaw_last), t);
+  EXPECT_EQ(check(bound, 0, camera_at(Vec3(x_last + 0.5, 0, 0), yaw_last), t), "");
+  const std::string why = check(bound, 0, camera_at(Vec3(x_last, 0.8, 0), yaw_last), t);
   EXPECT_NE(why.find("reachable"), std::string::npos) << why;
   // 0.4 s later the same place is reachable.
-  EXPECT_EQ(bound.check(0, camera_at(Vec3(x_last, 0.8, 0), yaw_last), t + 8 * kFrameNs), "");
+  EXPECT_EQ(check(bound, 0, camera_at(Vec3(x_last, 0.8, 0), yaw_last), t + 8 * kFrameNs), "");
 }
 
 TEST(MotionBound, RejectsATurnBeyondTheTurnRateAndTheFieldOfView) {
@@ -79,9 +88,9 @@ TEST(MotionBound, RejectsATurnBeyondTheTurnRateAndTheFieldOfView) {
   const double yaw_last = 0.2 * c.x();
   // 0.1 s lost: 3 x 0.2 rad/s x 0.1 s + 0.5 rad = 0.56 rad.
   const int64_t t = t_last + 2 * kFrameNs;
-  EXPECT_EQ(bound.check(0, camera_at(c, yaw_last + 0.5), t), "");
-  EXPECT_NE(bound.check(0, camera_at(c, yaw_last + 1.2), t).find("turned"), std::string::npos);
-  EXPECT_EQ(bound.check(0, camera_at(c, yaw_last + 1.2), t + 30 * kFrameNs), "");  // 1.6 s: 1.46 rad
+  EXPECT_EQ(check(bound, 0, camera_at(c, yaw_last + 0.5), t), "");
+  EXPECT_NE(check(bound, 0, camera_at(c, yaw_last + 1.2), t).find("turned"), std::string::npos);
+  EXPECT_EQ(check(bound, 0, camera_at(c, yaw_last + 1.2), t + 30 * kFrameNs), "");  // 1.6 s: 1.46 rad
 }
 
 TEST(MotionBound, AddsAShareOfTheSceneDepth) {
@@ -89,8 +98,8 @@ TEST(MotionBound, AddsAShareOfTheSceneDepth) {
   const int64_t t_last = drive(bound, keyframe(SE3(), 4.0));
   const double x_last = static_cast<double>(t_last) * 1e-9;
   // One frame later: 3 x 1 x 0.05 + 0.25 x 4 = 1.15 units.
-  EXPECT_EQ(bound.check(0, camera_at(Vec3(x_last, 1.1, 0), 0.2 * x_last), t_last + kFrameNs), "");
-  EXPECT_NE(bound.check(0, camera_at(Vec3(x_last, 1.2, 0), 0.2 * x_last), t_last + kFrameNs), "");
+  EXPECT_EQ(check(bound, 0, camera_at(Vec3(x_last, 1.1, 0), 0.2 * x_last), t_last + kFrameNs), "");
+  EXPECT_NE(check(bound, 0, camera_at(Vec3(x_last, 1.2, 0), 0.2 * x_last), t_last + kFrameNs), "");
 }
 
 TEST(MotionBound, FollowsTheReferenceKeyframeWhenTheMapIsCorrected) {
@@ -99,22 +108,22 @@ TEST(MotionBound, FollowsTheReferenceKeyframeWhenTheMapIsCorrected) {
   const int64_t t_last = drive(bound, kf);
   const double x_last = static_cast<double>(t_last) * 1e-9;
   const SE3 there = camera_at(Vec3(x_last + 5, 0, 0), 0.2 * x_last);
-  EXPECT_NE(bound.check(0, there, t_last + kFrameNs), "");
+  EXPECT_NE(check(bound, 0, there, t_last + kFrameNs), "");
   // A loop correction moves the keyframe (and the last frame with it) 5 units along x.
   kf->set_pose(camera_at(Vec3(5, 0, 0)));
-  EXPECT_EQ(bound.check(0, there, t_last + kFrameNs), "");
+  EXPECT_EQ(check(bound, 0, there, t_last + kFrameNs), "");
 }
 
 TEST(MotionBound, BoundsOnlyTheMapItWasTrackedInAndCanBeTurnedOff) {
   slam::MotionBound bound;
   const int64_t t_last = drive(bound, keyframe(SE3()), 3);
-  EXPECT_NE(bound.check(3, camera_at(Vec3(50, 0, 0)), t_last + kFrameNs), "");
-  EXPECT_EQ(bound.check(4, camera_at(Vec3(50, 0, 0)), t_last + kFrameNs), "");
+  EXPECT_NE(check(bound, 3, camera_at(Vec3(50, 0, 0)), t_last + kFrameNs), "");
+  EXPECT_EQ(check(bound, 4, camera_at(Vec3(50, 0, 0)), t_last + kFrameNs), "");
   slam::MotionBoundOptions off;
   off.speed_factor = 0;
   slam::MotionBound none(off);
   drive(none, keyframe(SE3()));
-  EXPECT_EQ(none.check(0, camera_at(Vec3(50, 0, 0)), t_last + kFrameNs), "");
+  EXPECT_EQ(check(none, 0, camera_at(Vec3(50, 0, 0)), t_last + kFrameNs), "");
   bound.reset();
-  EXPECT_EQ(bound.check(3, camera_at(Vec3(50, 0, 0)), t_last + kFrameNs), "");
+  EXPECT_EQ(check(bound, 3, camera_at(Vec3(50, 0, 0)), t_last + kFrameNs), "");
 }
