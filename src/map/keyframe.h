@@ -68,13 +68,13 @@ class KeyFrame {
   bool bad() const { return bad_; }
   // Removes the keyframe from the graph (children move to its parent) and from its points, and
   // frees what only a keyframe in the map needs: its features, point slots and bag of words
-  // (size() is 0 after it). What is kept (the object, a few hundred bytes) is what the
-  // trajectory needs of a culled keyframe: its pose relative to its parent, and the parent;
-  // raw pointers in other threads' snapshots stay valid. The caller holds the map mutex.
-  // The first keyframe of a map is never removed.
+  // (size() is 0 after it). Map::erase_keyframe then keeps what the trajectory needs of it
+  // (its pose relative to its parent, and the parent's id: map::RetiredKeyframe), and the
+  // object is freed once no shared_ptr holds it; nothing in the graph points to it any more.
+  // The caller holds the map mutex. The first keyframe of a map is never removed.
   void set_bad();
-  // A removed keyframe's pose relative to its parent when it was removed (ORB-SLAM2's mTcp):
-  // poses stored relative to it are recomposed through the spanning tree.
+  // A removed keyframe's pose relative to its parent when it was removed (ORB-SLAM2's mTcp),
+  // for the map's table of culled keyframes.
   const SE3& T_c_parent() const { return T_c_parent_; }
   // Map merging: the pose and the removed keyframe's T_c_parent in another world of `scale`
   // times this one's units (T_c_new = (Sim3(T_c_w) * S_w_new).to_se3()).
