@@ -15,6 +15,7 @@
 #include "io/trajectory.h"
 #include "map/map.h"
 #include "sim/render_dataset.h"
+#include "slam/essential_graph.h"
 #include "slam/reference_pose.h"
 #include "slam/system.h"
 #include "support/test_support.h"
@@ -70,6 +71,57 @@ TEST(ReferencePose, FollowsItsKeyframeAndItsParentOnceCulled) {
   const auto T = m.pose_from(lock, 1, T_c_r);
   ASSERT_TRUE(T.has_value());
   EXPECT_LT(distance(*T, T_c_w_now * move0), 1e-12);
+}
+
+// The essential graph in snapshot -> solve -> merge (slam/essential_graph.h): the solve moves the
+// loop's keyframe, and a keyframe that entered the map after the snapshot follows its
+// spanning-tree parent, its point with it.
+TEST(EssentialGraph, AKeyframeAddedAfterTheSnapshotFollowsItsParent) {
+  map::Map m(0);
+  auto kf0 = std::make_shared<map::KeyFrame>(0, 0, 0, features(4), pose(0, Vec3::Zero()));
+  auto kf1 = std::make_shared<map::KeyFrame>(1, 5, 5, features(4), pose(0.1, Vec3(-0.2, 0, 0)));
+  auto kf2 = std::make_shared<map::KeyFrame>(2, 9, 9, features(4), pose(0.2, Vec3(-0.4, 0, 0.1)));
+  kf1->set_parent(kf0.get());
+  kf2->set_parent(kf1.get());
+  for (const auto& kf : {kf0, kf1, kf2}) m.add_keyframe(kf);
+  // A loop says kf2 is elsewhere.
+  const SE3 kf2_before = kf2->T_c_w();
+  slam::EssentialGraphInput in;
+  in.current = kf2.get();
+  in.loop = kf0.get();
+  in.uncorrected_S_c_w[kf2.get()] = Sim3(kf2_before);
+  in.corrected_S_c_w[kf2.get()] = Sim3(kf2_before * pose(0.05, Vec3(0.1, 0, 0)));
+  in.loop_connections[kf2.get()].insert(kf0.get());
+  slam::EssentialGraphProblem graph;
+  {
+    const map::MapLock lock(m);
+    graph = slam::essential_graph_snapshot(lock, m, in);
+  }
+  EXPECT_EQ(graph.stats.nodes, 3u);
+  EXPECT_EQ(graph.stats.edges, 3u) << "the loop link and two spanning-tree edges";
+
+  // Meanwhile kf3 enters as kf2's child, with a point of its own.
+  auto kf3 = std::make_shared<map::KeyFrame>(3, 12, 12, features(4), pose(0.25, Vec3(-0.5, 0, 0.1)));
+  kf3->set_parent(kf2.get());
+  auto p = std::make_shared<map::MapPoint>(0, kf3->T_w_c() * Vec3(0.1, 0, 2), 3);
+  p->add_observation(kf3.get(), 0);
+  kf3->set_point(0, p);
+  p->update_normal_and_depth();
+  m.add_keyframe(kf3);
+  m.add_point(p);
+  const SE3 T_3_2 = kf3->T_c_w() * kf2->T_c_w().inverse();
+  const Vec3 p_c3 = kf3->T_c_w() * p->position();
+
+  slam::essential_graph_solve(graph);
+  {
+    const map::MapLock lock(m);
+    slam::essential_graph_merge(lock, m, graph);
+  }
+  EXPECT_EQ(graph.stats.keyframes_propagated, 1u);
+  EXPECT_GT(distance(kf2->T_c_w(), kf2_before), 1e-3) << "the loop moved kf2";
+  EXPECT_LT(distance(kf0->T_c_w(), pose(0, Vec3::Zero())), 1e-12) << "the origin is fixed";
+  EXPECT_LT(distance(kf3->T_c_w(), T_3_2 * kf2->T_c_w()), 1e-9) << "kf3 keeps its pose relative to kf2";
+  EXPECT_LT((kf3->T_c_w() * p->position() - p_c3).norm(), 1e-9) << "its point moves with it";
 }
 
 TEST(LocalMapping, PauseIsAcknowledgedAndStopsKeyframeIntake) {
