@@ -3,6 +3,7 @@
 // inline so that the runs are deterministic.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <future>
 
@@ -37,16 +38,23 @@ double distance(const SE3& a, const SE3& b) {
   return (a.translation() - b.translation()).norm() + (a.quat().angularDistance(b.quat()));
 }
 
+// Three keyframes in `m`, each the spanning-tree parent of the next.
+std::array<map::KeyFramePtr, 3> chain_of_three(map::Map& m) {
+  std::array<map::KeyFramePtr, 3> kfs{
+      std::make_shared<map::KeyFrame>(0, 0, 0, features(4), pose(0, Vec3::Zero())),
+      std::make_shared<map::KeyFrame>(1, 5, 5, features(4), pose(0.1, Vec3(-0.2, 0, 0))),
+      std::make_shared<map::KeyFrame>(2, 9, 9, features(4), pose(0.2, Vec3(-0.4, 0, 0.1)))};
+  kfs[1]->set_parent(kfs[0].get());
+  kfs[2]->set_parent(kfs[1].get());
+  for (const auto& kf : kfs) m.add_keyframe(kf);
+  return kfs;
+}
+
 }  // namespace
 
 TEST(ReferencePose, FollowsItsKeyframeAndItsParentOnceCulled) {
   map::Map m(0);
-  auto kf0 = std::make_shared<map::KeyFrame>(0, 0, 0, features(4), pose(0, Vec3::Zero()));
-  auto kf1 = std::make_shared<map::KeyFrame>(1, 5, 5, features(4), pose(0.1, Vec3(-0.2, 0, 0)));
-  auto kf2 = std::make_shared<map::KeyFrame>(2, 9, 9, features(4), pose(0.2, Vec3(-0.4, 0, 0.1)));
-  kf1->set_parent(kf0.get());
-  kf2->set_parent(kf1.get());
-  for (const auto& kf : {kf0, kf1, kf2}) m.add_keyframe(kf);
+  auto [kf0, kf1, kf2] = chain_of_three(m);
   const map::MapLock lock(m);
   const SE3 T_c_w = pose(0.15, Vec3(-0.3, 0.05, 0));
   const SE3 T_c_r = T_c_w * kf1->T_c_w().inverse();
@@ -78,12 +86,7 @@ TEST(ReferencePose, FollowsItsKeyframeAndItsParentOnceCulled) {
 // spanning-tree parent, its point with it.
 TEST(EssentialGraph, AKeyframeAddedAfterTheSnapshotFollowsItsParent) {
   map::Map m(0);
-  auto kf0 = std::make_shared<map::KeyFrame>(0, 0, 0, features(4), pose(0, Vec3::Zero()));
-  auto kf1 = std::make_shared<map::KeyFrame>(1, 5, 5, features(4), pose(0.1, Vec3(-0.2, 0, 0)));
-  auto kf2 = std::make_shared<map::KeyFrame>(2, 9, 9, features(4), pose(0.2, Vec3(-0.4, 0, 0.1)));
-  kf1->set_parent(kf0.get());
-  kf2->set_parent(kf1.get());
-  for (const auto& kf : {kf0, kf1, kf2}) m.add_keyframe(kf);
+  auto [kf0, kf1, kf2] = chain_of_three(m);
   // A loop says kf2 is elsewhere.
   const SE3 kf2_before = kf2->T_c_w();
   slam::EssentialGraphInput in;
