@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "optimize/bundle_adjuster.h"
+#include "optimize/pose_optimizer.h"
 #include "optimize/reprojection_error.h"
 
 using namespace darkslam;
@@ -112,5 +113,32 @@ void BM_ReprojectionJacobians(benchmark::State& state) {
   state.SetLabel(state.range(0) ? "analytic" : "autodiff");
 }
 BENCHMARK(BM_ReprojectionJacobians)->Arg(0)->Arg(1);
+
+// Tracking's pose solve (four rounds, 10 iterations each): n map points seen by a 640x480
+// camera 3-7 m away, 1 px noise, 10% gross outliers, the start a motion model's few degrees
+// and centimetres off. range(1): 0 Ceres (DENSE_QR, a problem per round), 1 our own 6x6 solver.
+void BM_PoseOptimization(benchmark::State& state) {
+  const PinholeIntrinsics k{517.3, 516.5, 318.6, 255.3};
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> noise(0, 1);
+  const SE3 truth(Eigen::AngleAxisd(0.3, Vec3(0.2, 1, 0.1).normalized()).toRotationMatrix(), Vec3(0.2, -0.1, 0.5));
+  std::vector<PoseObservation> obs;
+  while (obs.size() < static_cast<size_t>(state.range(0))) {
+    const Vec3 p_c(3 * u(rng), 2 * u(rng), 5 + 2 * u(rng));
+    Vec2 px(k.fx * p_c.x() / p_c.z() + k.cx, k.fy * p_c.y() / p_c.z() + k.cy);
+    px += obs.size() % 10 == 0 ? Vec2(40 * u(rng) + 30, 40 * u(rng) - 30) : Vec2(noise(rng), noise(rng));
+    obs.push_back({truth.inverse() * p_c, px, 1.0});
+  }
+  const SE3 start = SE3(Eigen::AngleAxisd(0.03, Vec3::UnitX()).toRotationMatrix(), Vec3(0.03, 0.02, -0.02)) * truth;
+  for (auto _ : state) {
+    SE3 T = start;
+    const PoseOptimizerResult r = state.range(1) ? optimize_pose(T, obs, k) : optimize_pose_ceres(T, obs, k);
+    benchmark::DoNotOptimize(r.n_inliers);
+    state.counters["inliers"] = r.n_inliers;
+  }
+  state.SetLabel(state.range(1) ? "own" : "ceres");
+}
+BENCHMARK(BM_PoseOptimization)->Args({300, 0})->Args({300, 1})->Args({1000, 0})->Args({1000, 1})->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -8,63 +8,25 @@
 #include <limits>
 #include <stdexcept>
 
+#include "optimize/trust_region.h"
+#include "optimize/whitened_reprojection.h"
+
 namespace darkslam::optimize {
 namespace {
 
-using Mat26 = Eigen::Matrix<double, 2, 6>;
-using Mat23 = Eigen::Matrix<double, 2, 3>;
 using Mat63 = Eigen::Matrix<double, 6, 3>;
 using Mat66 = Eigen::Matrix<double, 6, 6>;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
-
-// Ceres' trust-region and stopping constants (Solver::Options defaults).
-constexpr double kInitialRadius = 1e4, kMaxRadius = 1e16, kMinRadius = 1e-32;
-constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
-constexpr double kMinRelativeDecrease = 1e-3, kFunctionTolerance = 1e-6, kParameterTolerance = 1e-8;
 
 struct Pose {
   Quat q;  // c <- w, unit
   Vec3 t;
 };
 
-// Ceres' EigenQuaternionManifold::Plus: [cos|d|, sin|d| d/|d|] * q (a rotation by 2|d|).
-Quat quat_plus(const Quat& q, const Vec3& d) {
-  const double n = d.norm();
-  if (n == 0) return q;
-  const double s = std::sin(n) / n;
-  return Quat(std::cos(n), s * d.x(), s * d.y(), s * d.z()) * q;
-}
-
-Mat33 skew(const Vec3& v) {
-  Mat33 m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
-// The whitened reprojection residual (ReprojectionError's expression) and, when asked, its
-// Jacobians in the manifold's tangent space: pose (d rotation as Ceres' delta, d t), point.
-struct Residual {
-  Vec2 r;
-  Mat26 J_pose;
-  Mat23 J_point;
-};
-
+// The residual of observation ob at pose.
 bool residual(const Pose& pose, const Vec3& p_w, const BAObservation& ob, const PinholeIntrinsics& k, bool jacobians,
-              Residual& out) {
-  const Mat33 R = pose.q.toRotationMatrix();
-  const Vec3 Rp = R * p_w;
-  const Vec3 pc = Rp + pose.t;
-  if (!(std::abs(pc.z()) > 1e-12)) return false;
-  const double inv_z = 1.0 / pc.z(), inv_sigma = std::sqrt(ob.inv_sigma2);
-  out.r = Vec2((k.fx * pc.x() * inv_z + k.cx - ob.px.x()) * inv_sigma, (k.fy * pc.y() * inv_z + k.cy - ob.px.y()) * inv_sigma);
-  if (!jacobians) return std::isfinite(out.r.x()) && std::isfinite(out.r.y());
-  const double su = inv_sigma * k.fx * inv_z, sv = inv_sigma * k.fy * inv_z;
-  Mat23 A;
-  A << su, 0, -su * pc.x() * inv_z, 0, sv, -sv * pc.y() * inv_z;
-  out.J_pose.leftCols<3>() = A * (-2.0 * skew(Rp));  // d(Exp(2d) R p)/dd at 0
-  out.J_pose.rightCols<3>() = A;
-  out.J_point = A * R;
-  return std::isfinite(out.r.x()) && std::isfinite(out.r.y());
+              WhitenedResidual& out) {
+  return whitened_residual(pose.q.toRotationMatrix(), pose.t, p_w, ob.px, ob.inv_sigma2, k, jacobians, out);
 }
 
 // The inverse of a point's 3x3 block, or its pseudo-inverse when the point is not fixed in all
@@ -77,17 +39,6 @@ Mat33 psd_inverse(const Mat33& m) {
   Vec3 inv;
   for (int c = 0; c < 3; ++c) inv[c] = e[c] > tol ? 1.0 / e[c] : 0.0;
   return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
-}
-
-// Ceres' HuberLoss(a) on s = |r|^2: rho(s) and the weight rho'(s) its corrector applies.
-void huber(double s, double a, bool robust, double& rho, double& weight) {
-  if (!robust || s <= a * a) {
-    rho = s, weight = 1.0;
-    return;
-  }
-  const double root = std::sqrt(s);
-  rho = 2 * a * root - a * a;
-  weight = a / root;
 }
 
 class Solver {
@@ -121,12 +72,12 @@ class Solver {
     if (active_.empty()) return;
     double cost = 0;
     if (!linearize(cost)) return;
-    double radius = kInitialRadius, decrease_factor = 2.0;
+    lm::TrustRegion region;
     bool first = true;
     for (int it = 0; it < max_iterations; ++it) {
       if (abort && abort->load()) return;
       if (first) compute_scaling(), first = false;
-      const double lambda = 1.0 / radius;
+      const double lambda = region.lambda();
       std::vector<Vec6> dp;
       std::vector<Vec3> dl;
       double model_decrease = 0;
@@ -139,7 +90,7 @@ class Solver {
           if (pose_var_[i] >= 0) x2 += poses_[i].q.coeffs().squaredNorm() + poses_[i].t.squaredNorm();
         for (size_t j = 0; j < pts_.size(); ++j)
           if (point_var_[j] >= 0) x2 += pts_[j].p_w.squaredNorm();
-        if (std::sqrt(step2) <= kParameterTolerance * (std::sqrt(x2) + kParameterTolerance)) return;
+        if (lm::step_is_negligible(step2, x2)) return;
       }
       const std::vector<Pose> old_poses = ok ? poses_ : std::vector<Pose>{};
       std::vector<Vec3> old_points;
@@ -153,22 +104,17 @@ class Solver {
       } else {
         ok = false;
       }
-      // Ceres' function tolerance: a candidate that changes the cost by at most this share ends
-      // the solve, and is not taken.
-      if (ok && std::abs(cost - new_cost) <= kFunctionTolerance * cost) {
+      if (ok && lm::cost_change_is_negligible(cost, new_cost)) {
         restore(old_poses, old_points);
         return;
       }
       const double quality = ok ? (cost - new_cost) / model_decrease : -1.0;
-      if (ok && quality > kMinRelativeDecrease) {
-        radius = std::min(kMaxRadius, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * quality - 1.0, 3)));
-        decrease_factor = 2.0;
+      if (ok && lm::TrustRegion::accepts(quality)) {
+        region.accepted(quality);
         if (!linearize(cost)) return;
       } else {
         if (!old_points.empty() || !old_poses.empty()) restore(old_poses, old_points);
-        radius /= decrease_factor;
-        decrease_factor *= 2.0;
-        if (radius < kMinRadius) return;
+        if (!region.refused()) return;
       }
     }
   }
@@ -182,12 +128,12 @@ class Solver {
   // Cost at the current values; false when a residual cannot be evaluated.
   bool evaluate(double& cost) const {
     cost = 0;
-    Residual res;
+    WhitenedResidual res;
     for (size_t a : active_) {
       const auto& ob = obs_[a];
       if (!residual(poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, false, res)) return false;
       double rho, w;
-      huber(res.r.squaredNorm(), a_, robust_, rho, w);
+      lm::huber(res.r.squaredNorm(), a_, robust_, rho, w);
       cost += 0.5 * rho;
     }
     return true;
@@ -200,12 +146,12 @@ class Solver {
     gp_.assign(static_cast<size_t>(n_poses_), Vec6::Zero());
     V_.assign(static_cast<size_t>(n_points_), Mat33::Zero());
     gl_.assign(static_cast<size_t>(n_points_), Vec3::Zero());
-    Residual res;
+    WhitenedResidual res;
     for (size_t n = 0; n < active_.size(); ++n) {
       const auto& ob = obs_[active_[n]];
       if (!residual(poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, true, res)) return false;
       double rho, w;
-      huber(res.r.squaredNorm(), a_, robust_, rho, w);
+      lm::huber(res.r.squaredNorm(), a_, robust_, rho, w);
       cost += 0.5 * rho;
       const size_t j = static_cast<size_t>(point_var_[ob.point]);
       V_[j].noalias() += w * res.J_point.transpose() * res.J_point;
@@ -219,20 +165,15 @@ class Solver {
     return true;
   }
 
-  // Ceres' Jacobi scaling (from the first linearization) and its LM diagonal: the diagonal of
-  // J^T J in scaled columns, clamped, expressed back in the unscaled variables.
+  // Ceres' Jacobi scaling, from the first linearization.
   void compute_scaling() {
     pose_scale_.assign(static_cast<size_t>(n_poses_), Vec6::Zero());
     point_scale_.assign(static_cast<size_t>(n_points_), Vec3::Zero());
     for (size_t i = 0; i < U_.size(); ++i)
-      for (int c = 0; c < 6; ++c) pose_scale_[i][c] = 1.0 / (1.0 + std::sqrt(U_[i](c, c)));
+      for (int c = 0; c < 6; ++c) pose_scale_[i][c] = lm::jacobi_scale(U_[i](c, c));
     for (size_t j = 0; j < V_.size(); ++j)
-      for (int c = 0; c < 3; ++c) point_scale_[j][c] = 1.0 / (1.0 + std::sqrt(V_[j](c, c)));
+      for (int c = 0; c < 3; ++c) point_scale_[j][c] = lm::jacobi_scale(V_[j](c, c));
   }
-  static double lm_diagonal(double h, double scale) {
-    return std::clamp(h * scale * scale, kMinDiagonal, kMaxDiagonal) / (scale * scale);
-  }
-
   // (H + lambda D) [dp; dl] = -g through the Schur complement of the points.
   bool solve(double lambda, std::vector<Vec6>& dp, std::vector<Vec3>& dl, double& model_decrease) {
     const Eigen::Index n = 6 * n_poses_;
@@ -241,7 +182,7 @@ class Solver {
     std::vector<Vec6> Dp(static_cast<size_t>(n_poses_));
     for (size_t i = 0; i < U_.size(); ++i) {
       Mat66 Ui = U_[i];
-      for (int c = 0; c < 6; ++c) Dp[i][c] = lm_diagonal(U_[i](c, c), pose_scale_[i][c]), Ui(c, c) += lambda * Dp[i][c];
+      for (int c = 0; c < 6; ++c) Dp[i][c] = lm::lm_diagonal(U_[i](c, c), pose_scale_[i][c]), Ui(c, c) += lambda * Dp[i][c];
       S.block<6, 6>(6 * static_cast<Eigen::Index>(i), 6 * static_cast<Eigen::Index>(i)) = Ui;
       rhs.segment<6>(6 * static_cast<Eigen::Index>(i)) = -gp_[i];
     }
@@ -250,7 +191,7 @@ class Solver {
     std::vector<Mat63> Y;
     for (size_t j = 0; j < static_cast<size_t>(n_points_); ++j) {
       Mat33 Vj = V_[j];
-      for (int c = 0; c < 3; ++c) Dl[j][c] = lm_diagonal(V_[j](c, c), point_scale_[j][c]), Vj(c, c) += lambda * Dl[j][c];
+      for (int c = 0; c < 3; ++c) Dl[j][c] = lm::lm_diagonal(V_[j](c, c), point_scale_[j][c]), Vj(c, c) += lambda * Dl[j][c];
       Vinv[j] = psd_inverse(Vj);
       const size_t b = point_obs_start_[j], e = point_obs_start_[j + 1];
       Y.clear();
@@ -304,7 +245,7 @@ class Solver {
     for (size_t i = 0; i < kfs_.size(); ++i) {
       const int v = pose_var_[i];
       if (v < 0) continue;
-      poses_[i].q = quat_plus(poses_[i].q, dp[static_cast<size_t>(v)].head<3>());
+      poses_[i].q = lm::quat_plus(poses_[i].q, dp[static_cast<size_t>(v)].head<3>());
       poses_[i].t += dp[static_cast<size_t>(v)].tail<3>();
     }
     for (size_t j = 0; j < pts_.size(); ++j)

@@ -6,7 +6,7 @@
 
 #include <algorithm>
 #include <map>
-#include <set>
+#include <unordered_set>
 
 #include "common/error.h"
 #include "common/stats.h"
@@ -623,7 +623,10 @@ void Tracking::update_local_map(const map::MapGuard& lock, const Frame& frame) {
     if (auto ptr = map_->keyframe(best->id())) reference_kf_ = ptr;
   }
   local_points_.clear();
-  std::set<const map::MapPoint*> seen;
+  std::unordered_set<const map::MapPoint*> seen;  // membership only: the order is the keyframes'
+  size_t capacity = 0;
+  for (const auto& kf : local_kfs_) capacity += kf->points().size();
+  seen.reserve(capacity);
   for (const auto& kf : local_kfs_) {
     for (const auto& p : kf->points())
       if (p && !p->bad() && seen.insert(p.get()).second) local_points_.push_back(p);
@@ -634,7 +637,7 @@ Tracking::LocalMapView Tracking::local_map_view(const map::MapGuard& lock, const
   map::expect_held(lock, *map_);
   LocalMapView v;
   v.p_w.assign(frame.size(), std::nullopt);
-  std::set<const map::MapPoint*> matched;
+  std::unordered_set<const map::MapPoint*> matched(2 * frame.size());
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& p = frame.points[i];
     if (!p) continue;
