@@ -65,9 +65,9 @@ void print_report(const RunArgs& a, const nlohmann::json& j) {
     fmt::print("trajectory.txt holds map {} (the map that tracked the most frames); other maps:{}\n",
                j["trajectory_map"].get<int>(), others);
   }
-  fmt::print("ms per frame (median): enhance {:.2f}, extract {:.2f}, track {:.2f}, total {:.2f}; latency {:.2f}, "
+  fmt::print("ms per frame (median): read {:.2f}; enhance {:.2f}, extract {:.2f}, track {:.2f}, total {:.2f}; latency {:.2f}, "
              "{:.1f} frames/s{}\n",
-             t["enhance"]["median"].get<double>(), t["extract"]["median"].get<double>(),
+             t["read"]["median"].get<double>(), t["enhance"]["median"].get<double>(), t["extract"]["median"].get<double>(),
              t["track"]["median"].get<double>(), t["total"]["median"].get<double>(),
              t["latency"]["median"].get<double>(), j["throughput_fps"].get<double>(), a.lookahead ? " (look-ahead)" : "");
   if (j.contains("loaded_map")) {

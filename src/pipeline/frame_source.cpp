@@ -30,14 +30,15 @@ size_t DatasetSource::frames_expected() const {
 
 std::optional<SourceFrame> DatasetSource::next() {
   if (!dataset_ || interrupted()) return std::nullopt;
-  double arrival_s = clock_.elapsed_s();
+  const double read_start_s = clock_.elapsed_s();
   auto frame = dataset_->next();
-  if (dataset_->kind() == io::DatasetKind::Live) arrival_s = clock_.elapsed_s();  // next() waited for the camera
+  const double arrival_s = clock_.elapsed_s();  // for a live source, next() waited for the camera
   if (!frame || (max_frames_ && frame->index >= start_frame_ + max_frames_)) return std::nullopt;
   if (!first_t_ns_) first_t_ns_ = frame->t_ns;
   SourceFrame f;
   f.due_s = static_cast<double>(frame->t_ns - *first_t_ns_) * 1e-9;
   f.arrival_s = arrival_s;
+  if (dataset_->kind() != io::DatasetKind::Live) f.read_ms = 1000.0 * (arrival_s - read_start_s);
   f.frame = std::move(*frame);
   return f;
 }

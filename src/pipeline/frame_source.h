@@ -18,7 +18,10 @@ namespace darkslam::pipeline {
 struct SourceFrame {
   io::Frame frame;
   double due_s = 0;      // seconds after the first frame's timestamp
-  double arrival_s = 0;  // run clock (seconds since the source was opened) when it was available
+  // Run clock (seconds since the source was opened) when the decoded image was in memory: a
+  // camera delivers decoded images, and a dataset's file decoding is not the pipeline's work.
+  double arrival_s = 0;
+  double read_ms = 0;  // reading and decoding the image from its file (0 for live sources)
 };
 
 // The run's clock: seconds since the run began (steady).

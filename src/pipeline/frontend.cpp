@@ -51,6 +51,7 @@ PreparedFrame Frontend::prepare(SourceFrame source, std::optional<bool> extract_
   p.t_ns = frame.t_ns;
   p.due_s = source.due_s;
   p.arrival_s = source.arrival_s;
+  p.read_ms = source.read_ms;
   Stopwatch clock;
   enhance::EnhanceOutput enhanced;
   enhancer_->apply_at(frame.image, frame.t_ns, enhanced);

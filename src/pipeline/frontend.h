@@ -36,6 +36,7 @@ struct PreparedFrame {
   int64_t t_ns = 0;
   double due_s = 0;
   double arrival_s = 0;
+  double read_ms = 0;  // SourceFrame::read_ms
   cv::Mat raw;   // the source image as read (shares its pixels; for the viewer)
   cv::Mat gray;  // enhanced
   enhance::FrameLight light;

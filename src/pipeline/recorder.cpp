@@ -84,6 +84,7 @@ nlohmann::json loop_closing_json(const slam::System& system) {
 }  // namespace
 
 void Recorder::add(const PreparedFrame& f, const slam::FrameResult& r, const FrameTimes& times, bool in_loaded_map) {
+  t_read_.push_back(times.read);
   t_enhance_.push_back(times.enhance);
   t_extract_.push_back(times.extract);
   t_track_.push_back(times.track);
@@ -112,7 +113,7 @@ void Recorder::write_diagnostics(const fs::path& file) const {
 }
 
 nlohmann::json Recorder::frame_timings() const {
-  return {{"enhance", timing_json(t_enhance_)}, {"extract", timing_json(t_extract_)},
+  return {{"read", timing_json(t_read_)},       {"enhance", timing_json(t_enhance_)}, {"extract", timing_json(t_extract_)},
           {"track", timing_json(t_track_)},     {"total", timing_json(t_total_)},
           {"latency", timing_json(t_latency_)}, {"pace_wait", timing_json(t_pace_)}};
 }

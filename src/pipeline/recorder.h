@@ -17,6 +17,7 @@ namespace darkslam::pipeline {
 
 // Per-frame timings in milliseconds.
 struct FrameTimes {
+  double read = 0;  // decoding the image from its file: before arrival, not in total or latency
   double enhance = 0, extract = 0, track = 0;
   double pace_wait = 0;  // waited for mapping before the frame (offline pacing): not frame time
   double latency = 0;    // from arrival to tracked, less the pacing wait
@@ -69,7 +70,7 @@ class Recorder {
 
   std::vector<io::FrameStateRecord> states_;
   std::vector<Diagnostics> diagnostics_;
-  std::vector<double> t_enhance_, t_extract_, t_track_, t_total_, t_pace_, t_latency_;
+  std::vector<double> t_read_, t_enhance_, t_extract_, t_track_, t_total_, t_pace_, t_latency_;
   size_t tracked_ = 0;
   size_t localized_ = 0;  // tracked frames in the loaded map
   std::optional<int64_t> first_t_ns_, init_t_ns_;

@@ -10,6 +10,7 @@ FrameStep Stepper::track(PreparedFrame& f, const RunClock& clock, const std::fun
   if (frontend_.started()) times.pace_wait = pacer_.wait(frontend_.system(), f.t_ns);
   frontend_.extract(f);
   if (extracted) extracted();
+  times.read = f.read_ms;
   times.enhance = f.enhance_ms;
   times.extract = f.extracted.extract_ms;
   const slam::FrameResult& r = step.result = frontend_.process(f);

@@ -166,17 +166,21 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
   std::vector<double> median_depths;
   std::vector<std::vector<uint8_t>> usable2;
   std::vector<uint8_t> usable1;
+  std::shared_ptr<const feature::FeatureGroups> groups1;
+  std::vector<std::shared_ptr<const feature::FeatureGroups>> groups2;
   SE3 T1;
   {
     const map::MapLock lock(*map_);
     neighbours = kf.best_covisibles(static_cast<size_t>(options_.covisible_for_triangulation));
     T1 = kf.T_c_w();
     features1 = kf.features_ptr();
+    groups1 = kf.bow_groups_ptr();
     usable1.resize(kf.size());
     for (size_t i = 0; i < kf.size(); ++i) usable1[i] = !kf.point(i);
     for (map::KeyFrame* n : neighbours) {
       poses.push_back(n->T_c_w());
       features2.push_back(n->features_ptr());
+      groups2.push_back(n->bow_groups_ptr());
       median_depths.push_back(n->median_depth());
       std::vector<uint8_t> u(n->size());
       for (size_t i = 0; i < n->size(); ++i) u[i] = !n->point(i);
@@ -202,7 +206,10 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
     const auto geo = feature::epipolar_geometry(T1, T2, K);
     feature::EpipolarSearchOptions so;
     so.nn_ratio = options_.triangulation_nn_ratio;
-    const auto matches = feature::search_epipolar(f1, f2, geo, so, &usable1, &usable2[n]);
+    // By words when both keyframes have their groups (a vocabulary is loaded), else every pair.
+    const bool by_words = options_.triangulation_by_words && !groups1->empty() && !groups2[n]->empty();
+    const auto matches = feature::search_epipolar(f1, f2, geo, so, &usable1, &usable2[n], by_words ? groups1.get() : nullptr,
+                                                  by_words ? groups2[n].get() : nullptr);
     const Mat34 P2 = projection_matrix(K, T2);
     for (const auto& m : matches) {
       const size_t i1 = static_cast<size_t>(m.i1), i2 = static_cast<size_t>(m.i2);

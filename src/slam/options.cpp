@@ -150,6 +150,8 @@ void add_mapping(io::OptionTable<O>& t) {
                                    io::at_least(0), "a neighbour triangulates when baseline / its median depth is at least this"));
   t.push_back(io::number_option<O>("DarkSLAM.mapping.epipolarRatio", DARKSLAM_FIELD(triangulation_nn_ratio),
                                    io::Interval{0, 1, true}, "a triangulation match this much closer than any look-alike on its epipolar line (1: no test)"));
+  t.push_back(io::flag_option<O>("DarkSLAM.mapping.epipolarByWords", DARKSLAM_FIELD(triangulation_by_words),
+                                 "triangulation compares only keypoints under the same vocabulary node, as ORB-SLAM2 (0: every pair)"));
   t.push_back(io::number_option<O>("DarkSLAM.mapping.minFoundRatio", DARKSLAM_FIELD(mapping_min_found_ratio),
                                    io::within(0, 1), "a new point found in fewer than this share of the frames that should see it is culled"));
   t.push_back(io::number_option<O>("DarkSLAM.mapping.redundantShare", DARKSLAM_FIELD(mapping_redundant_share),

@@ -144,6 +144,10 @@ struct SlamOptions {
   // elsewhere on the epipolar line (DarkSLAM.mapping.epipolarRatio; 1: no test, as ORB-SLAM2;
   // feature/matcher.h EpipolarSearchOptions::nn_ratio).
   double triangulation_nn_ratio = 1.0;
+  // The epipolar search for new points compares only keypoints under the same vocabulary node
+  // (the keyframes' bag-of-words groups, ORB-SLAM2's SearchForTriangulation), not every pair
+  // (DarkSLAM.mapping.epipolarByWords). Without a vocabulary every pair is compared.
+  bool triangulation_by_words = true;
   // Motion-model tracking first corrects the constant-velocity prediction with unambiguous
   // matches in a window of this radius (level-0 px; DarkSLAM.tracking.wideRadius; 0: off).
   double motion_wide_radius_px = 0.0;

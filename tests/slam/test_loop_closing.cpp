@@ -298,14 +298,19 @@ TEST(LoopClosing, ALookAlikePlaceThatWouldUndoTheTurnIsRefused) {
   auto r = test::run_command(exe + " render --scene room --trajectory rectangle --gaze forward --laps 1 --frames 400 "
                              "--preset bright --seed 4656 --quiet --out " + seq);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  test::write_file(dir / "no_check.yaml",
-                   io::read_file(std::filesystem::path(seq) / "camera.yaml") + "\nDarkSLAM.loopClosing.maxRotationShare: 0\n");
+  // The map that meets the look-alike: new points matched over every pair of keypoints. With
+  // triangulation by words (the default since 2026-12-25) this run's map never proposes that
+  // loop, so the scenario pins the pairwise search.
+  const std::string settings = io::read_file(std::filesystem::path(seq) / "camera.yaml") +
+                               "\nDarkSLAM.mapping.epipolarByWords: 0\n";
+  test::write_file(dir / "check.yaml", settings);
+  test::write_file(dir / "no_check.yaml", settings + "DarkSLAM.loopClosing.maxRotationShare: 0\n");
   auto run = [&](const std::string& out, const std::string& flags) {
     const std::string command = exe + " run --dataset " + seq + " --no-mapping-thread --seed 1 -q --max-frames 260 " +
                                 flags + " --out " + (dir / out).string();
     return std::async(std::launch::async, [command] { return test::run_command(command); });
   };
-  auto checked_future = run("checked", "");
+  auto checked_future = run("checked", "--config " + (dir / "check.yaml").string());
   auto unchecked_future = run("unchecked", "--config " + (dir / "no_check.yaml").string());
   const auto checked = checked_future.get(), unchecked = unchecked_future.get();
   ASSERT_EQ(checked.exit_code, 0) << checked.output;

@@ -62,10 +62,12 @@ TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
   EXPECT_EQ(j["frames"], 150);
   EXPECT_EQ(j["frames_tracked"], ok);
   EXPECT_EQ(j["enhancer"], "gamma:g=2");
-  for (const char* stage : {"enhance", "extract", "track", "total"}) {
+  for (const char* stage : {"read", "enhance", "extract", "track", "total", "latency"}) {
     ASSERT_TRUE(j["timing_ms"].contains(stage)) << stage;
     for (const char* stat : {"median", "mean", "p95"}) EXPECT_TRUE(j["timing_ms"][stage][stat].is_number());
   }
+  // Decoding a PNG takes time; it is measured apart from the frame's latency (from the decoded image).
+  EXPECT_GT(j["timing_ms"]["read"]["median"].get<double>(), 0.0);
   EXPECT_TRUE(j["time_to_initialize_s"].is_number());
   // The final global bundle adjustment ran over the trajectory's map before it was written.
   EXPECT_EQ(j["final_bundle_adjustment"]["maps"], 1) << j.dump();
