@@ -6,7 +6,8 @@
 //     if (r.T_w_c) use(*r.T_w_c);                       // camera-to-world, 4x4
 //   }
 //   slam.finish();                                    // mapping finishes, final bundle adjustment
-//   auto poses = slam.trajectory();                   // one pose per tracked frame
+//   auto poses = slam.trajectory();                   // one pose per tracked frame (after finish(), also
+//                                                     // the initialization's reference, ROTATION_ONLY)
 //
 // Everything behind this header (src/) is private; the library is libdarkslam.so, found with
 // find_package(DarkSLAM) as the target DarkSLAM::darkslam. The pipeline is the one of
@@ -96,8 +97,10 @@ class DARKSLAM_API System {
   // may not be called after it.
   void finish();
 
-  // One pose per tracked frame of the run's trajectory map: after finish(), recomposed from the
-  // final keyframes (as darkslam run's trajectory.txt); before, as each frame was tracked.
+  // After finish(): one pose per tracked frame of the run's trajectory map, and per frame placed
+  // when the map initialized (its reference frame at the origin, the ROTATION_ONLY frames that
+  // rotated about it), recomposed from the final keyframes (as darkslam run's trajectory.txt).
+  // Before: the tracked frames' poses as each was tracked.
   std::vector<StampedPose> trajectory() const;
   // Keyframe poses of that map, in time order.
   std::vector<StampedPose> keyframes() const;

@@ -160,6 +160,7 @@ nlohmann::json Recorder::summary(const Frontend& frontend, const RunInfo& info, 
   j["frames"] = frames();
   j["frames_dropped"] = info.frames_dropped;
   j["frames_tracked"] = tracked_;
+  j["frames_before_initialization"] = frontend.system().frames_placed_before_initialization();
   j["lookahead"] = {{"enabled", info.lookahead}, {"frames_extracted_again", frontend.frames_extracted_again()}};
   j["throughput_fps"] = info.run_s > 0 ? n_frames / info.run_s : 0.0;
   j["tracked_fraction"] = static_cast<double>(tracked_) / n_frames;

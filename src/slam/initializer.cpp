@@ -133,6 +133,7 @@ InitializationResult Initializer::process(const Frame& frame) {
     r.status = fmt::format("{} matches{}: {}", n_matches, coarser ? " (every level)" : "", r.two_view.failure);
     r.rotation_only = r.two_view.rotation_only;
     r.R_c_ref = r.two_view.R_c2_c1_rotation;
+    r.reference_index = reference_->index;
     if (r.rotation_only) return r;
     if (ambiguity_) {
       std::string why;

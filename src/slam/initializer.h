@@ -27,6 +27,7 @@ struct InitializationResult {
   // rotation_only): the rotation is known, R_c_ref, the position is not (no baseline yet).
   bool rotation_only = false;
   Mat33 R_c_ref = Mat33::Identity();
+  size_t reference_index = 0;  // with rotation_only: the reference frame's index
 };
 
 class Initializer {

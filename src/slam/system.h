@@ -122,8 +122,9 @@ class System {
   std::vector<int> maps_with_frames() const;
   // Keyframe poses T_w_c of map `map_id` (default: trajectory_map()), in time order.
   io::Trajectory keyframe_trajectory(std::optional<int> map_id = std::nullopt) const;
-  // One pose T_w_c per frame tracked in map `map_id` (default: trajectory_map()), recomposed from
-  // its reference keyframe's pose now, so that loop closures and bundle adjustments after the
+  // One pose T_w_c per frame tracked in map `map_id` (default: trajectory_map()), and per frame
+  // placed when the map initialized (its reference frame and the ROTATION_ONLY frames about it,
+  // frames_placed_before_initialization), recomposed from its reference keyframe's pose now, so that loop closures and bundle adjustments after the
   // frame was tracked are reflected, and refined against the final map points
   // (SlamOptions::refine_frame_poses). After finish().
   io::Trajectory frame_trajectory(std::optional<int> map_id = std::nullopt) const {
@@ -131,6 +132,9 @@ class System {
   }
   // The same with the refinement chosen here (false: recomposed poses only).
   io::Trajectory frame_trajectory(std::optional<int> map_id, bool refine) const;
+  // Frames that entered the trajectory when their map initialized, without being tracked: the
+  // initialization's reference frame and the ROTATION_ONLY frames about it (all maps).
+  size_t frames_placed_before_initialization() const { return placed_before_init_; }
   MapSummary current_map() const;
   // The points of map `map_id` (default: the current map) in id order, copied under its lock.
   std::vector<MapPointView> map_points(std::optional<int> map_id = std::nullopt) const;
@@ -176,6 +180,18 @@ class System {
   std::optional<SE3> final_pose(const TrackedFrame& f, bool refine) const;
   void final_bundle_adjustment();
   std::vector<TrackedFrame> tracked_;
+  // ROTATION_ONLY frames since the last map began: their rotation from the initialization's
+  // reference frame. When that frame becomes a map's first keyframe, it and they enter the
+  // trajectory: it at the origin, they at its position with their rotation
+  // (place_frames_before_initialization); the others stay without a pose.
+  struct RotationOnlyFrame {
+    int64_t t_ns;
+    size_t reference_frame;
+    Mat33 R_c_ref;
+  };
+  std::vector<RotationOnlyFrame> rotation_only_;
+  size_t placed_before_init_ = 0;
+  void place_frames_before_initialization(const map::KeyFrame& origin);
   FrameMatchLog match_log_;  // the tracked frames' matches, on disk
   FinalBaStats final_ba_;
   bool finished_ = false;

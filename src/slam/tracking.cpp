@@ -308,9 +308,10 @@ bool Tracking::initialize(Frame& frame, TrackOutcome& out) {
   InitializationResult init = initializer_.process(frame);
   out.state = init.rotation_only ? io::TrackingState::RotationOnly : io::TrackingState::NotInitialized;
   out.note = init.status;
+  if (init.rotation_only) out.rotation_reference_frame = init.reference_index, out.R_c_ref = init.R_c_ref;
   if (!init.ok) return false;
   std::string why;
-  if (!create_initial_map(frame, init, why)) {
+  if (!create_initial_map(frame, init, why, out.map_origin)) {
     out.note = init.status + "; rejected: " + why;
     return false;
   }
@@ -324,7 +325,8 @@ bool Tracking::initialize(Frame& frame, TrackOutcome& out) {
   return true;
 }
 
-bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init, std::string& why) {
+bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init, std::string& why,
+                                  map::KeyFramePtr& origin) {
   const Frame& ref = init.reference;
   auto kf0 = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), ref.index, ref.t_ns, ref.features, SE3());
   auto kf1 = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), frame.index, frame.t_ns, frame.features,
@@ -392,6 +394,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
     }
   }
   insert_keyframes({kf0, kf1});
+  origin = kf0;
 
   frame.T_c_w = kf1->T_c_w();
   frame.clear_matches();

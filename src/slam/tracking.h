@@ -46,6 +46,11 @@ struct TrackOutcome {
   // When tracked: the keypoints (indices into the frame's features) matched to map points that
   // pose optimization kept (the viewer draws them apart from the others).
   std::vector<uint32_t> inlier_keypoints;
+  // ROTATION_ONLY: the camera's rotation from the initialization's reference frame (its index).
+  std::optional<size_t> rotation_reference_frame;
+  Mat33 R_c_ref = Mat33::Identity();
+  // The frame that initialized a map: the map's first keyframe, the initialization's reference.
+  map::KeyFramePtr map_origin;
 };
 
 class Tracking {
@@ -75,7 +80,8 @@ class Tracking {
 
  private:
   bool initialize(Frame& frame, TrackOutcome& out);
-  bool create_initial_map(Frame& frame, const InitializationResult& init, std::string& why);
+  // origin: the map's first keyframe (the reference frame's) when it was created.
+  bool create_initial_map(Frame& frame, const InitializationResult& init, std::string& why, map::KeyFramePtr& origin);
   // The last frame's points as the motion model needs them (position, descriptor, keypoint level
   // and angle), copied under the map lock so that its searches and pose solves run without it.
   struct LastFrameView {

@@ -74,6 +74,9 @@ TEST(Api, SameTrajectoryAsTheCli) {
   size_t file_poses = 0;
   for (std::string line; std::getline(lines, line);) file_poses += !line.empty() && line[0] != '#';
   EXPECT_EQ(slam.trajectory().size(), file_poses);
+  // After it, also the initialization's reference frame (and the ROTATION_ONLY frames about it).
+  EXPECT_GE(summary["frames_before_initialization"].get<size_t>(), 1u);
+  EXPECT_EQ(file_poses, tracked + summary["frames_before_initialization"].get<size_t>());
   EXPECT_FALSE(slam.keyframes().empty());
   const auto points = slam.map_points();
   ASSERT_EQ(points.size(), summary["map_points"].get<size_t>());

@@ -158,6 +158,7 @@ struct LapRun {
   slam::MappingStats mapping;
   size_t frames = 0;
   size_t tracked = 0;
+  size_t placed = 0;  // reference and ROTATION_ONLY frames placed at initialization
 };
 
 LapRun run_slam(const std::filesystem::path& root, bool loop_closing) {
@@ -176,6 +177,7 @@ LapRun run_slam(const std::filesystem::path& root, bool loop_closing) {
   }
   system.finish();
   r.trajectory = system.frame_trajectory();
+  r.placed = system.frames_placed_before_initialization();
   r.recomposed = system.frame_trajectory(std::nullopt, false);
   r.loops = system.loop_stats();
   r.mapping = system.mapping_stats();
@@ -212,8 +214,9 @@ TEST(LoopClosing, TwoLapRoomClosesTheLoopAndReducesTheError) {
   // Inline, nothing can interrupt local mapping: every keyframe but the first two (the map has
   // fewer than three) gets its local bundle adjustment, also after the correction paused it.
   EXPECT_GE(with.mapping.local_ba_ms.size() + 2, static_cast<size_t>(with.mapping.keyframes_processed));
-  // One pose per tracked frame, recomposed after the corrections.
-  EXPECT_EQ(with.trajectory.size(), with.tracked);
+  // One pose per tracked frame (and the reference frame), recomposed after the corrections.
+  EXPECT_GE(with.placed, 1u);
+  EXPECT_EQ(with.trajectory.size(), with.tracked + with.placed);
   EXPECT_GT(with.tracked, with.frames * 9 / 10);
 
   eval::EvalOptions eo;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <tuple>
 #include <utility>
@@ -28,6 +29,40 @@ fs::path tum_settings_with(const fs::path& file, const std::string& extra) {
   test::write_file(file, io::read_file(fs::path(tum()) / "camera.yaml") + "\n" + extra + "\n");
   return file;
 }
+// Checks that trajectory t holds every OK frame of `maps` (the state log's map ids) and otherwise
+// only frames placed when one of them initialized: its reference frame and ROTATION_ONLY frames,
+// of that map, before its first OK frame. Returns how many of those it holds.
+size_t expect_ok_and_placed_frames(const io::Trajectory& t, const std::vector<io::FrameStateRecord>& states,
+                                   const std::set<int>& maps) {
+  std::map<int64_t, io::FrameStateRecord> at;
+  std::map<int, int64_t> first_ok;
+  size_t ok = 0;
+  for (const auto& s : states) {
+    at[s.t_ns] = s;
+    if (s.state != io::TrackingState::Ok || !maps.count(s.map_id)) continue;
+    ++ok;
+    if (!first_ok.count(s.map_id)) first_ok[s.map_id] = s.t_ns;
+  }
+  size_t ok_lines = 0, placed = 0;
+  for (const auto& p : t) {
+    if (!at.count(p.t_ns)) {
+      ADD_FAILURE() << "trajectory stamp " << p.t_ns << " is no frame of the state log";
+      continue;
+    }
+    const auto& s = at[p.t_ns];
+    EXPECT_TRUE(maps.count(s.map_id)) << "frame of map " << s.map_id << " at " << p.t_ns;
+    if (s.state == io::TrackingState::Ok) {
+      ++ok_lines;
+      continue;
+    }
+    ++placed;
+    EXPECT_TRUE(s.state == io::TrackingState::NotInitialized || s.state == io::TrackingState::RotationOnly)
+        << io::to_string(s.state) << " at " << p.t_ns;
+    EXPECT_TRUE(first_ok.count(s.map_id) && p.t_ns < first_ok[s.map_id]) << "placed after its map's first OK frame";
+  }
+  EXPECT_EQ(ok_lines, ok) << "every OK frame, once";
+  return placed;
+}
 }  // namespace
 
 TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
@@ -49,15 +84,28 @@ TEST(RunCli, WritesPerFrameTrajectoryStatesKeyframesAndSummary) {
     ok += s.state == io::TrackingState::Ok;
     ok_in_map += s.state == io::TrackingState::Ok && s.map_id == map_id;
   }
-  EXPECT_EQ(traj.size(), ok_in_map) << "one trajectory line per OK frame of the trajectory's map";
   EXPECT_GT(ok, 0u);
-  // Every trajectory stamp is an OK frame of that map in the state log.
-  size_t k = 0;
-  for (const auto& s : states) {
-    if (s.state != io::TrackingState::Ok || s.map_id != map_id) continue;
-    ASSERT_LT(k, traj.size());
-    EXPECT_EQ(traj[k++].t_ns, s.t_ns);
+  // One trajectory line per OK frame of the trajectory's map, in the state log's order; before
+  // the first, the map's reference frame (NOT_INITIALIZED, at the origin) and the ROTATION_ONLY
+  // frames that rotated about it.
+  std::map<int64_t, io::TrackingState> state_at;
+  for (const auto& s : states) state_at[s.t_ns] = s.state;
+  size_t ok_lines = 0, before = 0;
+  for (size_t k = 0; k < traj.size(); ++k) {
+    ASSERT_TRUE(state_at.count(traj[k].t_ns)) << traj[k].t_ns;
+    const io::TrackingState st = state_at[traj[k].t_ns];
+    if (k > 0) EXPECT_LT(traj[k - 1].t_ns, traj[k].t_ns);
+    if (st == io::TrackingState::Ok) {
+      ++ok_lines;
+      continue;
+    }
+    EXPECT_EQ(ok_lines, 0u) << "a frame without OK after the map's first OK frame";
+    EXPECT_TRUE(before == 0 ? st == io::TrackingState::NotInitialized : st == io::TrackingState::RotationOnly)
+        << io::to_string(st);
+    if (before++ == 0) EXPECT_LT(traj[k].T_w_c.translation().norm(), 1e-9) << "the reference frame is the origin";
   }
+  EXPECT_EQ(ok_lines, ok_in_map) << "one trajectory line per OK frame of the trajectory's map";
+  EXPECT_GE(before, 1u) << "the reference frame";
   EXPECT_GT(io::read_trajectory(dir / "out" / "keyframes.txt", io::TrajectoryFormat::Tum).size(), 1u);
   EXPECT_EQ(j["frames"], 150);
   EXPECT_EQ(j["frames_tracked"], ok);
@@ -102,6 +150,50 @@ TEST(RunCli, AWorkerThreadsExceptionStopsTheRunWithValidOutputs) {
   }
 }
 
+// fr1_rpy's first frames turn the camera with little translation: before the map starts, frames
+// whose pair with the initialization's reference is a pure rotation are ROTATION_ONLY. When that
+// reference becomes the first keyframe, they enter trajectory.txt at its position (the origin),
+// rotated as the rotation model measured: as far from the reference as the ground truth says.
+TEST(RunCli, RotationOnlyFramesArePlacedAtTheReferenceWhenTheMapStarts) {
+  DARKSLAM_REQUIRE_SHARED();
+  test::TempDir dir;
+  const auto r = test::run_command(exe() + " run --dataset " + tum() + " --config " + tum() + "/camera.yaml --out " +
+                                   (dir / "out").string() + " --max-frames 80 --no-mapping-thread --seed 1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto states = io::read_state_log(dir / "out" / "states.txt");
+  const auto traj = io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum);
+  const auto gt = io::read_trajectory(fs::path(tum()) / "groundtruth.txt", io::TrajectoryFormat::Tum);
+  const auto j = nlohmann::json::parse(io::read_file(dir / "out" / "summary.json"));
+  ASSERT_FALSE(traj.empty());
+  auto gt_near = [&](int64_t t_ns) {
+    return *std::min_element(gt.begin(), gt.end(), [t_ns](const auto& a, const auto& b) {
+      return std::llabs(a.t_ns - t_ns) < std::llabs(b.t_ns - t_ns);
+    });
+  };
+  auto angle_deg = [](const Mat33& R) { return Eigen::AngleAxisd(R).angle() * 180.0 / M_PI; };
+  std::map<int64_t, io::TrackingState> state_at;
+  for (const auto& st : states) state_at[st.t_ns] = st.state;
+  const auto& origin = traj.front();  // the reference frame
+  EXPECT_EQ(state_at[origin.t_ns], io::TrackingState::NotInitialized);
+  EXPECT_LT(origin.T_w_c.translation().norm(), 1e-9);
+  const Mat33 R_gt_origin = gt_near(origin.t_ns).T_w_c.rotation();
+  size_t placed = 0;
+  for (const auto& p : traj) {
+    if (state_at[p.t_ns] != io::TrackingState::RotationOnly) continue;
+    ++placed;
+    EXPECT_LT((p.T_w_c.translation() - origin.T_w_c.translation()).norm(), 1e-9) << "at the reference's centre";
+    // The rotation from the reference's camera to this one, estimated and true (the ground truth's
+    // orientations are the camera's axes: darkslam eval --rot-from orientations aligns them).
+    const Mat33 R_est = origin.T_w_c.rotation().transpose() * p.T_w_c.rotation();
+    const Mat33 R_true = R_gt_origin.transpose() * gt_near(p.t_ns).T_w_c.rotation();
+    const double truth = angle_deg(R_true);
+    EXPECT_GT(truth, 1.0) << "the camera turned";
+    EXPECT_LT(angle_deg(R_est.transpose() * R_true), 0.5 + 0.2 * truth) << "frame at " << p.t_ns;
+  }
+  EXPECT_GE(placed, 2u) << "rotation-only frames about the map's reference";
+  EXPECT_EQ(j["frames_before_initialization"].get<size_t>(), placed + 1);
+}
+
 TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
   DARKSLAM_REQUIRE_SHARED();
   test::TempDir dir;
@@ -127,9 +219,17 @@ TEST(RunCli, EveryMapGetsItsOwnTrajectoryFile) {
     for (const auto& p : t) v.push_back(p.t_ns);
     return v;
   };
-  EXPECT_EQ(stamps(io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum)), ok_by_map[main_map]);
+  const auto main_traj = io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum);
   const fs::path other = dir / "out" / ("trajectory_map" + std::to_string(other_map) + ".txt");
-  EXPECT_EQ(stamps(io::read_trajectory(other, io::TrajectoryFormat::Tum)), ok_by_map[other_map]);
+  const auto other_traj = io::read_trajectory(other, io::TrajectoryFormat::Tum);
+  // Each map's frames in its own file, in time order: its OK frames and those placed at its start.
+  const size_t placed = expect_ok_and_placed_frames(main_traj, states, {main_map}) +
+                        expect_ok_and_placed_frames(other_traj, states, {other_map});
+  EXPECT_EQ(placed, j["frames_before_initialization"].get<size_t>());
+  for (const auto* t : {&main_traj, &other_traj}) {
+    const auto v = stamps(*t);
+    EXPECT_TRUE(std::is_sorted(v.begin(), v.end()));
+  }
   EXPECT_TRUE(fs::exists(dir / "out" / ("keyframes_map" + std::to_string(other_map) + ".txt")));
   EXPECT_NE(r.output.find("trajectory.txt holds map " + std::to_string(main_map)), std::string::npos) << r.output;
 }
@@ -158,9 +258,10 @@ TEST(RunCli, AMapStartedAfterALossIsMergedWithTheEarlierOne) {
     if (s.state == io::TrackingState::Ok) ++ok_by_map[s.map_id];
   }
   ASSERT_GE(ok_by_map.size(), 2u) << r.output;
-  // Every OK frame of the merged maps is in trajectory.txt.
+  // Every OK frame of the merged maps is in trajectory.txt (and the frames placed at their starts).
   const auto t = io::read_trajectory(dir / "out" / "trajectory.txt", io::TrajectoryFormat::Tum);
-  EXPECT_EQ(t.size(), ok_by_map[0] + ok_by_map[1]) << r.output;
+  EXPECT_EQ(expect_ok_and_placed_frames(t, states, {0, 1}), j["frames_before_initialization"].get<size_t>());
+  EXPECT_EQ(t.size(), ok_by_map[0] + ok_by_map[1] + j["frames_before_initialization"].get<size_t>()) << r.output;
   EXPECT_TRUE(j["other_map_trajectories"].empty()) << j.dump();
   // And they agree with the ground truth in one Sim(3).
   const auto e = test::run_command(exe() + " eval --gt " + tum() + "/groundtruth.txt --est " +
