@@ -92,8 +92,12 @@ FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index, Ext
   Stopwatch clock;
   auto features = std::move(extracted.features);
   r.outcome = tracking_->track(Frame(index, t_ns, std::move(features)));
-  if (r.outcome.state == io::TrackingState::RotationOnly && r.outcome.rotation_reference_frame)
+  if (r.outcome.state == io::TrackingState::RotationOnly && r.outcome.rotation_reference_frame) {
+    // References only move forward: frames about an earlier one can no longer be placed.
+    if (!rotation_only_.empty() && rotation_only_.back().reference_frame != *r.outcome.rotation_reference_frame)
+      rotation_only_.clear();
     rotation_only_.push_back({t_ns, *r.outcome.rotation_reference_frame, r.outcome.R_c_ref});
+  }
   if (r.outcome.map_origin) place_frames_before_initialization(*r.outcome.map_origin);
   if (r.outcome.state == io::TrackingState::Ok && r.outcome.T_c_w) {
     r.T_w_c = r.outcome.T_c_w->inverse();
@@ -107,14 +111,19 @@ FrameResult System::process(const cv::Mat& gray, int64_t t_ns, size_t index, Ext
 
 void System::place_frames_before_initialization(const map::KeyFrame& origin) {
   // The reference frame is the map's origin; a pure rotation about its centre is [R_c_ref | 0].
-  tracked_.push_back({origin.t_ns(), origin.id(), SE3(), tracking_->map(), {}});
-  ++placed_before_init_;
+  tracked_.push_back({origin.t_ns(), origin.id(), SE3(), tracking_->map(), {}, true});
   for (const RotationOnlyFrame& f : rotation_only_) {
     if (f.reference_frame != origin.frame_index()) continue;
-    tracked_.push_back({f.t_ns, origin.id(), SE3(Quat(f.R_c_ref).normalized(), Vec3::Zero()), tracking_->map(), {}});
-    ++placed_before_init_;
+    tracked_.push_back({f.t_ns, origin.id(), SE3(Quat(f.R_c_ref).normalized(), Vec3::Zero()), tracking_->map(), {}, true});
   }
   rotation_only_.clear();
+}
+
+size_t System::frames_placed_before_initialization() const {
+  size_t n = 0;
+  int map_id = -1;
+  for (const auto& f : tracked_) n += f.placed && counts(f, map_id);
+  return n;
 }
 
 void System::finish() {

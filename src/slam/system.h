@@ -132,9 +132,10 @@ class System {
   }
   // The same with the refinement chosen here (false: recomposed poses only).
   io::Trajectory frame_trajectory(std::optional<int> map_id, bool refine) const;
-  // Frames that entered the trajectory when their map initialized, without being tracked: the
-  // initialization's reference frame and the ROTATION_ONLY frames about it (all maps).
-  size_t frames_placed_before_initialization() const { return placed_before_init_; }
+  // Frames that entered the trajectory files when their map initialized, without being tracked:
+  // the initialization's reference frame and the ROTATION_ONLY frames about it (the maps that
+  // were not given up).
+  size_t frames_placed_before_initialization() const;
   MapSummary current_map() const;
   // The points of map `map_id` (default: the current map) in id order, copied under its lock.
   std::vector<MapPointView> map_points(std::optional<int> map_id = std::nullopt) const;
@@ -165,6 +166,7 @@ class System {
     SE3 T_c_r;
     std::shared_ptr<const map::Map> map;  // the map it was tracked in (for the matches' points)
     FrameMatchLog::Span matches;          // in match_log_; none unless refine_frame_poses
+    bool placed = false;                  // not tracked: placed when its map initialized
   };
   // The map a frame's keyframes are in now (the map it was tracked in, or the one that map was
   // merged into) and the factor from the first map's lengths to that one's.
@@ -190,7 +192,6 @@ class System {
     Mat33 R_c_ref;
   };
   std::vector<RotationOnlyFrame> rotation_only_;
-  size_t placed_before_init_ = 0;
   void place_frames_before_initialization(const map::KeyFrame& origin);
   FrameMatchLog match_log_;  // the tracked frames' matches, on disk
   FinalBaStats final_ba_;

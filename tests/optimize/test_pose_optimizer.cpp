@@ -15,9 +15,8 @@ double rot_err_deg(const SE3& a, const SE3& b) {
 }
 
 // n observations of points 3-7 m in front of T_c_w_true, 1 px noise, every outlier_every-th a
-// gross outlier (30-70 px off); is_outlier says which.
-std::vector<PoseObservation> synthetic_view(const SE3& T_c_w_true, size_t n, size_t outlier_every, unsigned seed,
-                                            std::vector<bool>& is_outlier) {
+// gross outlier (30-70 px off).
+std::vector<PoseObservation> synthetic_view(const SE3& T_c_w_true, size_t n, size_t outlier_every, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
   std::normal_distribution<double> noise(0, 1.0);
@@ -30,7 +29,6 @@ std::vector<PoseObservation> synthetic_view(const SE3& T_c_w_true, size_t n, siz
     px += out ? Vec2(40 * u(rng) + 30, 40 * u(rng) - 30) : Vec2(noise(rng), noise(rng));
     const int level = static_cast<int>(obs.size() % 4);  // scale levels 1.2^level
     obs.push_back({p_w, px, 1.0 / std::pow(1.44, level)});
-    is_outlier.push_back(out);
   }
   return obs;
 }
@@ -42,8 +40,7 @@ TEST(PoseOptimizer, MatchesCeres) {
   const SE3 T_c_w_true(Eigen::AngleAxisd(0.3, Vec3(0.2, 1, 0.1).normalized()).toRotationMatrix(), Vec3(0.2, -0.1, 0.5));
   for (const size_t every : {size_t{5}, size_t{3}, size_t{1000}}) {
     for (const double off : {0.01, 0.05, 0.15}) {
-      std::vector<bool> truth;
-      const auto obs = synthetic_view(T_c_w_true, 300, every, 5 + static_cast<unsigned>(every), truth);
+      const auto obs = synthetic_view(T_c_w_true, 300, every, 5 + static_cast<unsigned>(every));
       const SE3 start = SE3(Eigen::AngleAxisd(off, Vec3(1, 0.3, 0).normalized()).toRotationMatrix(),
                             Vec3(off, -off, 0.5 * off)) * T_c_w_true;
       SE3 T_own = start, T_ceres = start;
