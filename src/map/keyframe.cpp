@@ -1,6 +1,9 @@
 #include "map/keyframe.h"
 
 #include <algorithm>
+#include <stdexcept>
+
+#include <fmt/format.h>
 
 namespace darkslam::map {
 
@@ -29,7 +32,7 @@ void KeyFrame::sort_connections() {
   ordered_.clear();
   for (const auto& [kf, w] : connections_) ordered_.emplace_back(w, kf);
   std::sort(ordered_.begin(), ordered_.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first > b.first : a.second->id() < b.second->id();
+    return a.first != b.first ? a.first > b.first : a.second.id() < b.second.id();
   });
 }
 
@@ -39,7 +42,10 @@ void KeyFrame::add_connection(KeyFrame* kf, int weight) {
 }
 
 void KeyFrame::erase_connection(KeyFrame* kf) {
-  if (connections_.erase(kf)) sort_connections();
+  const auto it = connections_.find(kf);
+  if (it == connections_.end()) return;
+  connections_.erase(it);
+  sort_connections();
 }
 
 void KeyFrame::update_connections() {
@@ -63,7 +69,7 @@ void KeyFrame::update_connections() {
   // Links that fell below the threshold are dropped on both sides.
   for (auto& [kf, w] : connections_)
     if (!links.count(kf)) kf->erase_connection(this);
-  connections_ = links;
+  connections_ = KeyFrameLinkMap<int>(links.begin(), links.end());
   sort_connections();
   if (!parent_ && id_ != 0 && best && best->id() < id_) set_parent(best);
 }
@@ -92,9 +98,13 @@ int KeyFrame::weight(KeyFrame* kf) const {
 }
 
 void KeyFrame::set_parent(KeyFrame* parent) {
-  if (parent_) parent_->children_.erase(this);
+  if (parent_) parent_->erase_child(this);
   parent_ = parent;
   if (parent_) parent_->children_.insert(this);
+}
+
+void KeyFrame::erase_child(const KeyFrame* child) {
+  if (const auto it = children_.find(child); it != children_.end()) children_.erase(it);
 }
 
 void KeyFrame::set_bad() {
@@ -108,7 +118,7 @@ void KeyFrame::set_bad() {
   // Children join the tree again through their best covisible keyframe that is still in it,
   // else through this keyframe's parent (keeps the spanning tree connected).
   KeyFrame* grand = parent_;
-  for (KeyFrame* child : KeyFrameSet(children_)) {
+  for (KeyFrame* child : KeyFrameSet(children_.begin(), children_.end())) {
     KeyFrame* new_parent = grand;
     for (KeyFrame* cand : child->best_covisibles(10)) {
       if (cand != this && !cand->bad() && cand->id() < child->id()) {
@@ -118,7 +128,7 @@ void KeyFrame::set_bad() {
     }
     child->set_parent(new_parent);
   }
-  parent_->children_.erase(this);
+  parent_->erase_child(this);
   T_c_parent_ = T_c_w_ * parent_->T_c_w_.inverse();
   bad_ = true;
   release_payload();
@@ -157,5 +167,19 @@ double KeyFrame::median_depth() const {
 }  // namespace darkslam::map
 
 namespace darkslam::map {
+KeyFrameLink::KeyFrameLink(KeyFrame* kf) : raw_(kf), id_(kf ? kf->id() : 0) {
+  if (!kf) return;
+  weak_ = kf->weak_from_this();
+  if (weak_.expired()) throw std::logic_error(fmt::format("keyframe {}: linked while no shared_ptr owns it", id_));
+}
+
+KeyFrame* KeyFrameLink::operator->() const {
+  KeyFrame* kf = get();
+  if (!kf) throw std::logic_error(fmt::format("keyframe {}: a graph link to a freed keyframe", id_));
+  return kf;
+}
+
 bool KeyFrameOrder::operator()(const KeyFrame* a, const KeyFrame* b) const { return a->id() < b->id(); }
+bool KeyFrameOrder::operator()(const KeyFrameLink& a, const KeyFrame* b) const { return a.id() < b->id(); }
+bool KeyFrameOrder::operator()(const KeyFrame* a, const KeyFrameLink& b) const { return a->id() < b.id(); }
 }  // namespace darkslam::map

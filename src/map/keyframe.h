@@ -3,6 +3,8 @@
 // tree (Mur-Artal et al. 2015, Sec. III-D).
 //
 // Locking: pose, point associations and graph links are guarded by the owning Map's mutex.
+// The links are KeyFrameLinks (weak; keyframe_link.h); what the accessors return from them are
+// raw pointers, valid while the lock is held.
 #pragma once
 
 #include <cstdint>
@@ -20,7 +22,7 @@
 
 namespace darkslam::map {
 
-class KeyFrame {
+class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
  public:
   KeyFrame(uint64_t id, size_t frame_index, int64_t t_ns, std::shared_ptr<const feature::FrameFeatures> features,
            const SE3& T_c_w);
@@ -50,20 +52,20 @@ class KeyFrame {
   void update_connections();  // recount shared points, link with weight >= 15 (or the best one)
   void add_connection(KeyFrame* kf, int weight);
   void erase_connection(KeyFrame* kf);
-  const KeyFrameMap<int>& connections() const { return connections_; }
+  const KeyFrameLinkMap<int>& connections() const { return connections_; }
   std::vector<KeyFrame*> best_covisibles(size_t n) const;  // by decreasing weight
   std::vector<KeyFrame*> covisibles_with_weight(int min_weight) const;
   int weight(KeyFrame* kf) const;
 
   // Spanning tree.
-  KeyFrame* parent() const { return parent_; }
-  const KeyFrameSet& children() const { return children_; }
+  KeyFrame* parent() const { return parent_.get(); }
+  const KeyFrameLinkSet& children() const { return children_; }
   void set_parent(KeyFrame* parent);
 
   // Loop edges (loop closing): kept in the essential graph for good; such keyframes are never
   // culled.
   void add_loop_edge(KeyFrame* kf) { loop_edges_.insert(kf); }
-  const KeyFrameSet& loop_edges() const { return loop_edges_; }
+  const KeyFrameLinkSet& loop_edges() const { return loop_edges_; }
 
   bool bad() const { return bad_; }
   // Removes the keyframe from the graph (children move to its parent) and from its points, and
@@ -99,6 +101,7 @@ class KeyFrame {
 
  private:
   void sort_connections();
+  void erase_child(const KeyFrame* child);
   void release_payload();
 
   uint64_t id_;
@@ -107,11 +110,11 @@ class KeyFrame {
   std::shared_ptr<const feature::FrameFeatures> features_;
   SE3 T_c_w_;
   std::vector<MapPointPtr> points_;
-  KeyFrameMap<int> connections_;
-  std::vector<std::pair<int, KeyFrame*>> ordered_;  // by decreasing weight
-  KeyFrame* parent_ = nullptr;
-  KeyFrameSet children_;
-  KeyFrameSet loop_edges_;
+  KeyFrameLinkMap<int> connections_;
+  std::vector<std::pair<int, KeyFrameLink>> ordered_;  // by decreasing weight
+  KeyFrameLink parent_;
+  KeyFrameLinkSet children_;
+  KeyFrameLinkSet loop_edges_;
   bool bad_ = false;
   SE3 T_c_parent_;
   place::BowVector bow_;

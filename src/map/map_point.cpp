@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 #include <vector>
 
 #include "feature/matcher.h"
@@ -11,8 +12,14 @@
 namespace darkslam::map {
 
 void MapPoint::erase_observation(KeyFrame* kf) {
-  observations_.erase(kf);
-  if (reference_ == kf) reference_ = observations_.empty() ? nullptr : observations_.begin()->first;
+  if (const auto it = observations_.find(kf); it != observations_.end()) observations_.erase(it);
+  if (reference_ == kf) reference_ = observations_.empty() ? KeyFrameLink() : observations_.begin()->first;
+}
+
+size_t MapPoint::index_in(const KeyFrame* kf) const {
+  const auto it = observations_.find(kf);
+  if (it == observations_.end()) throw std::out_of_range("map point: not observed by that keyframe");
+  return it->second;
 }
 
 void MapPoint::update_descriptor() {
@@ -77,7 +84,7 @@ void MapPoint::set_bad() {
   bad_ = true;
   for (const auto& [kf, idx] : observations_) kf->erase_point(idx);
   observations_.clear();
-  reference_ = nullptr;
+  reference_ = KeyFrameLink();
 }
 
 void MapPoint::replace_with(const std::shared_ptr<MapPoint>& other) {

@@ -12,19 +12,11 @@
 #include <set>
 
 #include "common/types.h"
+#include "map/keyframe_link.h"
 
 namespace darkslam::map {
 
 class KeyFrame;
-
-// Orders keyframes by id, so that iterating a container of keyframes (and every tie broken by
-// that order) is the same from run to run, whatever the heap addresses.
-struct KeyFrameOrder {
-  bool operator()(const KeyFrame* a, const KeyFrame* b) const;
-};
-template <class T>
-using KeyFrameMap = std::map<KeyFrame*, T, KeyFrameOrder>;
-using KeyFrameSet = std::set<KeyFrame*, KeyFrameOrder>;
 
 using Descriptor = std::array<uint8_t, 32>;
 
@@ -56,11 +48,13 @@ class MapPoint {
   void set_position(const Vec3& p_w) { p_w_ = p_w; }
 
   // keyframe -> index of the keypoint observing this point
-  const KeyFrameMap<size_t>& observations() const { return observations_; }
+  const KeyFrameLinkMap<size_t>& observations() const { return observations_; }
+  // The index of kf's keypoint that observes this point; throws std::out_of_range when none.
+  size_t index_in(const KeyFrame* kf) const;
   void add_observation(KeyFrame* kf, size_t index) { observations_[kf] = index; }
   void erase_observation(KeyFrame* kf);
   int n_observations() const { return static_cast<int>(observations_.size()); }
-  bool is_in(const KeyFrame* kf) const { return observations_.count(const_cast<KeyFrame*>(kf)) != 0; }
+  bool is_in(const KeyFrame* kf) const { return observations_.count(kf) != 0; }
 
   // Recomputes the representative descriptor: the observation descriptor with the least median
   // Hamming distance to the others (Mur-Artal et al. 2015, Sec. III-C).
@@ -83,7 +77,7 @@ class MapPoint {
   void increase_found(int n = 1) { n_found_ += n; }
   double found_ratio() const { return n_visible_ > 0 ? static_cast<double>(n_found_) / n_visible_ : 0.0; }
 
-  KeyFrame* reference_keyframe() const { return reference_; }
+  KeyFrame* reference_keyframe() const { return reference_.get(); }
 
   // Every field the update_*() calls and tracking derive, as stored (raw distance bounds, before
   // the 20% margins): for saving a map and restoring it exactly (map_io).
@@ -108,12 +102,12 @@ class MapPoint {
   uint64_t id_;
   uint64_t first_keyframe_id_;
   Vec3 p_w_;
-  KeyFrameMap<size_t> observations_;
+  KeyFrameLinkMap<size_t> observations_;
   Descriptor descriptor_{};
   Vec3 normal_ = Vec3::Zero();
   double min_distance_ = 0, max_distance_ = 0;
   int n_visible_ = 1, n_found_ = 1;
-  KeyFrame* reference_ = nullptr;
+  KeyFrameLink reference_;
   bool bad_ = false;
   std::shared_ptr<MapPoint> replaced_by_;
 };

@@ -42,6 +42,12 @@ struct BAOptions {
   bool second_pass = true;
   int threads = 1;  // Ceres only
   BaSolver solver = BaSolver::Ceres;
+  // Schur only: its pose-point blocks (144 bytes per observation of a free pose) are kept from
+  // the linearization to the solves while they fit in this (about 29k observations: every
+  // local BA), else computed again in each solve, the same numbers about 20% slower: a global
+  // BA's working set then grows with its points and its reduced system, not 144 bytes per
+  // observation (issue 23's memory bound).
+  size_t schur_max_stored_block_bytes = size_t{4} << 20;
   // When set and it becomes true (a new keyframe arrived), the solver stops early.
   const std::atomic<bool>* abort = nullptr;
 };

@@ -23,10 +23,10 @@ struct Pose {
   Vec3 t;
 };
 
-// The residual of observation ob at pose.
-bool residual(const Pose& pose, const Vec3& p_w, const BAObservation& ob, const PinholeIntrinsics& k, bool jacobians,
-              WhitenedResidual& out) {
-  return whitened_residual(pose.q.toRotationMatrix(), pose.t, p_w, ob.px, ob.inv_sigma2, k, jacobians, out);
+// The residual of observation ob at pose (R_c_w: pose.q as a matrix).
+bool residual(const Mat33& R_c_w, const Pose& pose, const Vec3& p_w, const BAObservation& ob,
+              const PinholeIntrinsics& k, bool jacobians, WhitenedResidual& out) {
+  return whitened_residual(R_c_w, pose.t, p_w, ob.px, ob.inv_sigma2, k, jacobians, out);
 }
 
 // The inverse of a point's 3x3 block, or its pseudo-inverse when the point is not fixed in all
@@ -44,7 +44,8 @@ Mat33 psd_inverse(const Mat33& m) {
 class Solver {
  public:
   Solver(std::vector<BAKeyframe>& kfs, std::vector<BAPoint>& pts, const std::vector<BAObservation>& obs,
-         const std::vector<bool>& outlier, const PinholeIntrinsics& k, bool robust, double huber_delta)
+         const std::vector<bool>& outlier, const PinholeIntrinsics& k, bool robust, double huber_delta,
+         size_t max_stored_block_bytes)
       : kfs_(kfs), pts_(pts), obs_(obs), k_(k), robust_(robust), a_(huber_delta) {
     pose_var_.assign(kfs.size(), -1);
     point_var_.assign(pts.size(), -1);
@@ -65,7 +66,8 @@ class Solver {
     point_obs_.resize(active_.size());
     std::vector<size_t> fill(point_obs_start_.begin(), point_obs_start_.end() - 1);
     for (size_t n = 0; n < active_.size(); ++n) point_obs_[fill[static_cast<size_t>(point_var_[obs[active_[n]].point])]++] = n;
-    W_.resize(active_.size());
+    store_blocks_ = active_.size() * sizeof(Mat63) <= max_stored_block_bytes;
+    if (store_blocks_) W_.resize(active_.size());
   }
 
   void run(int max_iterations, const std::atomic<bool>* abort) {
@@ -129,9 +131,11 @@ class Solver {
   bool evaluate(double& cost) const {
     cost = 0;
     WhitenedResidual res;
+    std::vector<Mat33> R(kfs_.size());
+    for (size_t i = 0; i < kfs_.size(); ++i) R[i] = poses_[i].q.toRotationMatrix();
     for (size_t a : active_) {
       const auto& ob = obs_[a];
-      if (!residual(poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, false, res)) return false;
+      if (!residual(R[ob.keyframe], poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, false, res)) return false;
       double rho, w;
       lm::huber(res.r.squaredNorm(), a_, robust_, rho, w);
       cost += 0.5 * rho;
@@ -146,10 +150,12 @@ class Solver {
     gp_.assign(static_cast<size_t>(n_poses_), Vec6::Zero());
     V_.assign(static_cast<size_t>(n_points_), Mat33::Zero());
     gl_.assign(static_cast<size_t>(n_points_), Vec3::Zero());
+    R_.resize(kfs_.size());
+    for (size_t i = 0; i < kfs_.size(); ++i) R_[i] = poses_[i].q.toRotationMatrix();
     WhitenedResidual res;
     for (size_t n = 0; n < active_.size(); ++n) {
       const auto& ob = obs_[active_[n]];
-      if (!residual(poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, true, res)) return false;
+      if (!residual(R_[ob.keyframe], poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, true, res)) return false;
       double rho, w;
       lm::huber(res.r.squaredNorm(), a_, robust_, rho, w);
       cost += 0.5 * rho;
@@ -160,10 +166,27 @@ class Solver {
       if (i < 0) continue;
       U_[static_cast<size_t>(i)].noalias() += w * res.J_pose.transpose() * res.J_pose;
       gp_[static_cast<size_t>(i)].noalias() += w * res.J_pose.transpose() * res.r;
-      W_[n].noalias() = w * res.J_pose.transpose() * res.J_point;
+      if (store_blocks_) W_[n].noalias() = w * res.J_pose.transpose() * res.J_point;
     }
     return true;
   }
+
+  // w J_pose^T J_point of active observation n (a free pose) at the linearization point, where
+  // the values are whenever solve() runs: kept from linearize(), or computed again with the same
+  // operations (the same numbers) when the problem is too large to keep them
+  // (SchurBaLimits::kMaxStoredBlockBytes).
+  Mat63 pose_point_block(size_t n) const {
+    if (store_blocks_) return W_[n];
+    const auto& ob = obs_[active_[n]];
+    WhitenedResidual res;
+    residual(R_[ob.keyframe], poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, true, res);  // as in linearize()
+    double rho, w;
+    lm::huber(res.r.squaredNorm(), a_, robust_, rho, w);
+    Mat63 W;
+    W.noalias() = w * res.J_pose.transpose() * res.J_point;
+    return W;
+  }
+
 
   // Ceres' Jacobi scaling, from the first linearization.
   void compute_scaling() {
@@ -188,34 +211,33 @@ class Solver {
     }
     std::vector<Mat33> Vinv(static_cast<size_t>(n_points_));
     std::vector<Vec3> Dl(static_cast<size_t>(n_points_));
-    std::vector<Mat63> Y;
+    std::vector<Mat63> Y, W;  // per observation of point j (free poses only)
+    std::vector<int> pose_of;
     for (size_t j = 0; j < static_cast<size_t>(n_points_); ++j) {
       Mat33 Vj = V_[j];
       for (int c = 0; c < 3; ++c) Dl[j][c] = lm::lm_diagonal(V_[j](c, c), point_scale_[j][c]), Vj(c, c) += lambda * Dl[j][c];
       Vinv[j] = psd_inverse(Vj);
       const size_t b = point_obs_start_[j], e = point_obs_start_[j + 1];
-      Y.clear();
+      Y.clear(), W.clear(), pose_of.clear();
       for (size_t u = b; u < e; ++u) {
         const size_t na = point_obs_[u];
         const int ia = pose_var_[obs_[active_[na]].keyframe];
-        Y.push_back(ia < 0 ? Mat63::Zero() : Mat63(W_[na] * Vinv[j]));
         if (ia < 0) continue;
+        pose_of.push_back(ia);
+        W.push_back(pose_point_block(na));
+        Y.push_back(W.back() * Vinv[j]);
         rhs.segment<6>(6 * ia).noalias() += Y.back() * gl_[j];
       }
-      for (size_t u = b; u < e; ++u) {
-        const int ia = pose_var_[obs_[active_[point_obs_[u]]].keyframe];
-        if (ia < 0) continue;
-        for (size_t v = b; v < e; ++v) {
-          const size_t nb = point_obs_[v];
-          const int ib = pose_var_[obs_[active_[nb]].keyframe];
-          if (ib < 0 || ib < ia) continue;
-          S.block<6, 6>(6 * ia, 6 * ib).noalias() -= Y[u - b] * W_[nb].transpose();
+      for (size_t u = 0; u < Y.size(); ++u) {
+        for (size_t v = 0; v < Y.size(); ++v) {
+          if (pose_of[v] < pose_of[u]) continue;
+          S.block<6, 6>(6 * pose_of[u], 6 * pose_of[v]).noalias() -= Y[u] * W[v].transpose();
         }
       }
     }
     Eigen::VectorXd x(n);
     if (n > 0) {
-      const Eigen::LLT<Eigen::MatrixXd, Eigen::Upper> llt(S);  // the upper blocks were filled
+      const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Upper> llt(S);  // in place; the upper blocks were filled
       if (llt.info() != Eigen::Success) return false;
       x = llt.solve(rhs);
       if (!x.allFinite()) return false;
@@ -228,7 +250,7 @@ class Solver {
       for (size_t u = point_obs_start_[j]; u < point_obs_start_[j + 1]; ++u) {
         const size_t na = point_obs_[u];
         const int ia = pose_var_[obs_[active_[na]].keyframe];
-        if (ia >= 0) r.noalias() -= W_[na].transpose() * dp[static_cast<size_t>(ia)];
+        if (ia >= 0) r.noalias() -= pose_point_block(na).transpose() * dp[static_cast<size_t>(ia)];
       }
       dl[j] = Vinv[j] * r;
       if (!dl[j].allFinite()) return false;
@@ -275,7 +297,9 @@ class Solver {
   std::vector<Vec6> gp_, pose_scale_;
   std::vector<Mat33> V_;
   std::vector<Vec3> gl_, point_scale_;
-  std::vector<Mat63> W_;            // per active observation (free pose): w J_pose^T J_point
+  std::vector<Mat33> R_;            // every keyframe's rotation at the linearization point
+  bool store_blocks_ = true;
+  std::vector<Mat63> W_;            // per active observation (free pose), when store_blocks_
 };
 
 }  // namespace
@@ -289,7 +313,7 @@ BAResult schur_bundle_adjust(std::vector<BAKeyframe>& keyframes, std::vector<BAP
   result.initial_rms_px = rms();
   const int passes = o.second_pass ? 2 : 1;
   for (int pass = 0; pass < passes; ++pass) {
-    Solver solver(keyframes, points, obs, result.outlier, k, pass == 0, o.huber_delta);
+    Solver solver(keyframes, points, obs, result.outlier, k, pass == 0, o.huber_delta, o.schur_max_stored_block_bytes);
     solver.run(pass == 0 ? o.iterations_first : o.iterations_second, o.abort);
     solver.write_back();
     if (o.abort && o.abort->load()) {

@@ -4,10 +4,11 @@
 // function tolerance included: iterating past it moves the points whose depth the views barely
 // fix along their rays, which tracking then pays for). On real local BAs it ends at Ceres' cost
 // and outliers (docs/benchmarks.md, "Bundle adjustment without Ceres"). Its working
-// set is a few hundred bytes per observation (the Jacobian blocks and their products) where
-// Ceres' problem takes about 1 KB, with no allocation per residual, and it is 4-5x faster. For
-// problems of at most kMaxPoses free poses (the dense reduced system). Not the default
-// (DarkSLAM.ba.solver: schur).
+// set is about 150 bytes per observation (the pose-point blocks, up to BAOptions::schur_max_stored_block_bytes
+// of them; a larger problem, a global BA, computes them again where they are used, the same numbers)
+// and one dense reduced system, where Ceres' problem takes about 1 KB per observation; there is
+// no allocation per residual, and it is 4-5x faster. For problems of at most kMaxPoses free poses
+// (the dense reduced system). The default (DarkSLAM.ba.solver: schur).
 #pragma once
 
 #include "optimize/bundle_adjuster.h"

@@ -104,6 +104,26 @@ TEST(BundleAdjuster, SchurSolverMatchesCeres) {
   EXPECT_LT(worst, 2e-3);
 }
 
+// A problem too large to keep its pose-point blocks (a global BA) computes them again in each
+// solve: the same operations on the same values, so the same result to the last bit.
+TEST(BundleAdjuster, SchurSolverWithoutStoredBlocksGivesTheSameResult) {
+  Window a = make_window(), b = make_window();
+  BAOptions oa, ob;
+  oa.solver = ob.solver = BaSolver::Schur;
+  ASSERT_LT(a.obs.size() * 144, oa.schur_max_stored_block_bytes);  // kept
+  ob.schur_max_stored_block_bytes = 0;                               // computed again
+  const BAResult ra = bundle_adjust(a.kfs, a.points, a.obs, kK, oa);
+  const BAResult rb = bundle_adjust(b.kfs, b.points, b.obs, kK, ob);
+  EXPECT_EQ(ra.outlier, rb.outlier);
+  EXPECT_EQ(ra.final_rms_px, rb.final_rms_px);
+  EXPECT_LT(ra.final_rms_px, ra.initial_rms_px);
+  for (size_t i = 0; i < a.kfs.size(); ++i) {
+    EXPECT_EQ(a.kfs[i].T_c_w.translation(), b.kfs[i].T_c_w.translation()) << i;
+    EXPECT_EQ(a.kfs[i].T_c_w.quat().coeffs(), b.kfs[i].T_c_w.quat().coeffs()) << i;
+  }
+  for (size_t j = 0; j < a.points.size(); ++j) EXPECT_EQ(a.points[j].p_w, b.points[j].p_w) << j;
+}
+
 TEST(BundleAdjuster, AbortFlagStopsEarly) {
   std::vector<BAKeyframe> kfs = {{SE3(), true}, {SE3(Quat::Identity(), Vec3(-0.2, 0, 0)), false}};
   std::vector<BAPoint> pts = {{Vec3(0, 0, 5)}, {Vec3(1, 0, 5)}, {Vec3(0, 1, 5)}, {Vec3(1, 1, 6)}};

@@ -160,3 +160,49 @@ TEST(MapPoint, RepresentativeDescriptorAndScaleRange) {
   p->set_bad();
   for (auto& kf : kfs) EXPECT_EQ(kf->n_tracked_points(1), 0);
 }
+
+// Graph links hold keyframes weakly: a link never keeps a keyframe alive, reads null once the
+// keyframe is freed, and throws rather than reading freed memory; links order by id.
+TEST(KeyFrameLink, HoldsItsKeyframeWeaklyAndCatchesAFreedOne) {
+  auto a = std::make_shared<KeyFrame>(7, 0, 0, random_features(10, 1), SE3());
+  auto b = std::make_shared<KeyFrame>(3, 1, 1, random_features(10, 2), SE3());
+  const KeyFrameLink la(a.get()), lb(b.get());
+  EXPECT_EQ(la.get(), a.get());
+  EXPECT_EQ(la->id(), 7u);
+  EXPECT_EQ(a.use_count(), 1) << "a link is not an owner";
+  KeyFrameLinkSet set{la, lb};
+  EXPECT_EQ(set.begin()->id(), 3u) << "ordered by id, not by address";
+  EXPECT_EQ(set.count(a.get()), 1u) << "searched with a raw pointer";
+  EXPECT_EQ(KeyFrameLink().get(), nullptr);
+  a.reset();
+  EXPECT_EQ(la.get(), nullptr);
+  EXPECT_EQ(la.id(), 7u);
+  EXPECT_THROW(la->id(), std::logic_error);
+  EXPECT_EQ(set.size(), 2u) << "the set's order stays valid: it keeps the id";
+  KeyFrame on_stack(9, 0, 0, random_features(10, 3), SE3());
+  EXPECT_THROW(KeyFrameLink{&on_stack}, std::logic_error) << "a keyframe no shared_ptr owns cannot be linked";
+}
+
+// A keyframe's neighbours, parent and points link to it weakly: dropping the last owner frees it
+// even while its links are in place, and the links then read null.
+TEST(KeyFrameLink, TheGraphDoesNotKeepAKeyframeAlive) {
+  std::vector<KeyFramePtr> kfs;
+  for (int k = 0; k < 2; ++k)
+    kfs.push_back(std::make_shared<KeyFrame>(static_cast<uint64_t>(k), static_cast<size_t>(k), k, random_features(40, k + 3), SE3()));
+  std::vector<MapPointPtr> points;
+  for (size_t j = 0; j < 30; ++j) {
+    points.push_back(std::make_shared<MapPoint>(j, Vec3(0.01 * j, 0, 2), 0));
+    for (auto& kf : kfs) points.back()->add_observation(kf.get(), j), kf->set_point(j, points.back());
+  }
+  for (auto& kf : kfs) kf->update_connections();
+  ASSERT_EQ(kfs[1]->parent(), kfs[0].get());
+  ASSERT_EQ(kfs[0]->weight(kfs[1].get()), 30);
+  const std::weak_ptr<KeyFrame> weak1 = kfs[1];
+  kfs[1].reset();  // without set_bad: the invariant broken on purpose
+  EXPECT_TRUE(weak1.expired());
+  ASSERT_EQ(kfs[0]->connections().size(), 1u);
+  EXPECT_EQ(kfs[0]->connections().begin()->first.get(), nullptr);
+  EXPECT_THROW(kfs[0]->best_covisibles(5), std::logic_error) << "a search that meets it stops, clearly";
+  EXPECT_EQ(points[0]->observations().rbegin()->first.get(), nullptr);
+  EXPECT_THROW(points[0]->observations().rbegin()->first->id(), std::logic_error);
+}
