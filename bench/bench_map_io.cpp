@@ -70,7 +70,7 @@ std::shared_ptr<map::Map> make_map() {
     p->update_normal_and_depth();
     m->add_point(p);
   }
-  for (auto& kf : kfs) kf->update_connections();
+  for (auto& kf : kfs) kf->update_connections(15);  // ORB-SLAM's theta_min
   return m;
 }
 

@@ -103,9 +103,12 @@ struct CheckResult {
 };
 
 // Triangulates the inliers for one motion hypothesis and counts the points that are in front of
-// both cameras and reproject within 2 sigma (squared error below 4 sigma^2, as ORB-SLAM).
+// both cameras and reproject within o.check_error_sigmas sigmas (2: squared error below 4 sigma^2,
+// as ORB-SLAM).
 CheckResult check_motion(const Hypothesis& h, const std::vector<Vec2>& p1, const std::vector<Vec2>& p2,
-                         const std::vector<bool>& inliers, const Mat33& K, double sigma, int parallax_rank) {
+                         const std::vector<bool>& inliers, const Mat33& K, const TwoViewOptions& o) {
+  const double sigma = o.sigma_px, infinite_cos = o.infinite_parallax_cos;
+  const int parallax_rank = o.min_triangulated;
   CheckResult r;
   r.points.assign(p1.size(), Vec3::Zero());
   r.good.assign(p1.size(), false);
@@ -117,7 +120,7 @@ CheckResult check_motion(const Hypothesis& h, const std::vector<Vec2>& p1, const
   const Mat34 P2 = K * Rt;
   const Vec3 O1 = Vec3::Zero();
   const Vec3 O2 = -h.R.transpose() * h.t;
-  const double th2 = 4.0 * sigma * sigma;
+  const double th2 = o.check_error_sigmas * o.check_error_sigmas * sigma * sigma;
   std::vector<double> parallaxes;
   for (size_t i = 0; i < p1.size(); ++i) {
     if (!inliers[i]) continue;
@@ -127,15 +130,15 @@ CheckResult check_motion(const Hypothesis& h, const std::vector<Vec2>& p1, const
     const double cos_par = std::cos(par);
     const Vec3 X2 = h.R * X + h.t;
     // Points at (near) infinity have no reliable depth sign: only reject negative depth with parallax.
-    if (X.z() <= 0 && cos_par < 0.99998) continue;
-    if (X2.z() <= 0 && cos_par < 0.99998) continue;
+    if (X.z() <= 0 && cos_par < infinite_cos) continue;
+    if (X2.z() <= 0 && cos_par < infinite_cos) continue;
     const Vec2 u1 = (K * X).hnormalized();
     const Vec2 u2 = (K * X2).hnormalized();
     if ((u1 - p1[i]).squaredNorm() > th2 || (u2 - p2[i]).squaredNorm() > th2) continue;
     ++r.n_good;
     parallaxes.push_back(par);
     r.points[i] = X;
-    r.good[i] = cos_par < 0.99998;
+    r.good[i] = cos_par < infinite_cos;
   }
   if (!parallaxes.empty()) {
     // The parallax that the parallax_rank-th best point reaches (the least of all with fewer).
@@ -338,7 +341,7 @@ TwoViewResult reconstruct_two_view(const std::vector<Vec2>& px1, const std::vect
     return fail(fmt::format("{} (R_H {:.2f}) has no motion with a baseline", model_name, res.score_ratio_h));
   }
   std::vector<CheckResult> checks;
-  for (const auto& h : hyps) checks.push_back(check_motion(h, px1, px2, chosen.inliers, K, o.sigma_px, o.min_triangulated));
+  for (const auto& h : hyps) checks.push_back(check_motion(h, px1, px2, chosen.inliers, K, o));
   size_t best = 0;
   for (size_t i = 1; i < checks.size(); ++i)
     if (checks[i].n_good > checks[best].n_good) best = i;

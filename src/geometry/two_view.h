@@ -32,6 +32,12 @@ struct TwoViewOptions {
   double ambiguity_ratio = 0.7;     // second-best hypothesis must have fewer than this of the best
   double homography_ambiguity_ratio = 0.75;  // the same for H's up to 8 decompositions
   int min_matches = 100;
+  // A triangulated point is good when it reprojects within this many sigmas in both views
+  // (ORB-SLAM's CheckRT: squared error below 4 sigma^2) ...
+  double check_error_sigmas = 2.0;
+  // ... and its rays' angle has a cosine below this (ORB-SLAM's 0.99998, 0.36 deg): above it a
+  // point is at infinity for the depth checks and gives no parallax.
+  double infinite_parallax_cos = 0.99998;
   uint64_t seed = 0;                // RANSAC sampling (fixed for reproducibility)
 };
 

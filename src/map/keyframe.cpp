@@ -7,10 +7,6 @@
 
 namespace darkslam::map {
 
-namespace {
-constexpr int kMinCovisibilityWeight = 15;  // ORB-SLAM's theta_min
-}
-
 KeyFrame::KeyFrame(uint64_t id, size_t frame_index, int64_t t_ns,
                    std::shared_ptr<const feature::FrameFeatures> features, const SE3& T_c_w)
     : id_(id), frame_index_(frame_index), t_ns_(t_ns), features_(std::move(features)), T_c_w_(T_c_w) {
@@ -48,7 +44,7 @@ void KeyFrame::erase_connection(KeyFrame* kf) {
   sort_connections();
 }
 
-void KeyFrame::update_connections() {
+void KeyFrame::update_connections(int min_weight) {
   KeyFrameMap<int> counter;
   for (const auto& p : points_) {
     if (!p || p->bad()) continue;
@@ -62,7 +58,7 @@ void KeyFrame::update_connections() {
   KeyFrameMap<int> links;
   for (const auto& [kf, w] : counter) {
     if (w > best_w || (w == best_w && best && kf->id() < best->id())) best = kf, best_w = w;
-    if (w >= kMinCovisibilityWeight) links[kf] = w;
+    if (w >= min_weight) links[kf] = w;
   }
   if (links.empty()) links[best] = best_w;
   for (auto& [kf, w] : links) kf->add_connection(this, w);

@@ -49,7 +49,9 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   int n_tracked_points(int min_observations) const;
 
   // Covisibility graph.
-  void update_connections();  // recount shared points, link with weight >= 15 (or the best one)
+  // Recounts shared points and links the keyframes sharing at least min_weight (ORB-SLAM's
+  // theta_min, 15: DarkSLAM.mapping.minCovisibilityWeight), or the best one when none does.
+  void update_connections(int min_weight);
   void add_connection(KeyFrame* kf, int weight);
   void erase_connection(KeyFrame* kf);
   const KeyFrameLinkMap<int>& connections() const { return connections_; }

@@ -14,7 +14,7 @@ Initializer::Initializer(const SlamOptions& options, const geometry::PinholeCame
     : options_(options), camera_(camera) {}
 
 int Initializer::points_needed(int reference_keypoints) const {
-  const int share = static_cast<int>(std::lround(kMatchShare * reference_keypoints));
+  const int share = static_cast<int>(std::lround(options_.init_match_share * reference_keypoints));
   return std::clamp(share, options_.two_view.min_triangulated, options_.two_view.min_matches);
 }
 

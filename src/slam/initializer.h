@@ -43,8 +43,7 @@ class Initializer {
   // offers fewer keypoints (slider_depth, 240x180: about 480), and 100 of them is most of what
   // survives the motion: the reference was replaced every other frame and parallax never grew.
   // The same share is asked of every frame, between two-view's min_triangulated good points and
-  // DarkSLAM.init.minMatches.
-  static constexpr double kMatchShare = 0.05;
+  // DarkSLAM.init.minMatches (SlamOptions::init_match_share, DarkSLAM.init.matchShare: 0.05).
   // The coarsest pyramid level whose keypoints are matched (SlamOptions::init_match_levels).
   int max_match_level() const;
   int points_needed(int reference_keypoints) const;

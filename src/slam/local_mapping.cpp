@@ -111,7 +111,7 @@ void LocalMapping::link_keyframe(const map::KeyFramePtr& kf_ptr) {
       p->update_descriptor();
     }
   }
-  kf.update_connections();
+  kf.update_connections(options_.min_covisibility_weight);
   map_->add_keyframe(kf_ptr);
 }
 
@@ -121,19 +121,20 @@ namespace darkslam::slam {
 
 void LocalMapping::cull_recent_points(const map::KeyFrame& kf) {
   const map::MapLock lock(*map_);
-  constexpr int kMinObservations = 2;  // monocular
   int culled = 0;
+  const auto probation = static_cast<uint64_t>(options_.probation_keyframes);
   for (auto it = recent_points_.begin(); it != recent_points_.end();) {
     const map::MapPointPtr& p = *it;
     const uint64_t age = kf.id() - p->first_keyframe_id();
     if (p->bad()) {
       it = recent_points_.erase(it);
-    } else if (p->found_ratio() < options_.mapping_min_found_ratio || (age >= 2 && p->n_observations() <= kMinObservations)) {
+    } else if (p->found_ratio() < options_.mapping_min_found_ratio ||
+               (age + 1 >= probation && p->n_observations() <= options_.probation_min_observations)) {
       p->set_bad();
       map_->erase_point(p.get());
       ++culled;
       it = recent_points_.erase(it);
-    } else if (age >= 3) {
+    } else if (age >= probation) {
       it = recent_points_.erase(it);  // survived its probation
     } else {
       ++it;
@@ -191,7 +192,7 @@ void LocalMapping::create_new_points(map::KeyFrame& kf) {
   const Mat33 Kinv = K.inverse();
   const feature::FrameFeatures& f1 = *features1;
   const auto& lv = f1.levels;
-  const double ratio_factor = 1.5 * lv.scale_factor;
+  const double ratio_factor = options_.triangulation_scale_factor * lv.scale_factor;
   const Vec3 O1 = T1.inverse().translation();
   const Mat34 P1 = projection_matrix(K, T1);
   const double max_cos_rays = std::cos(options_.triangulation_min_parallax_deg * M_PI / 180.0);
@@ -294,7 +295,7 @@ void LocalMapping::fuse_with_neighbours(map::KeyFrame& kf) {
       p->update_normal_and_depth();
     }
   }
-  kf.update_connections();
+  kf.update_connections(options_.min_covisibility_weight);
 }
 
 }  // namespace darkslam::slam

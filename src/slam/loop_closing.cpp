@@ -232,7 +232,7 @@ struct GroupCorrection {
 //    group keyframe; the loop side's point survives (it anchors the older map).
 // 3. Links the loop created: each group keyframe's new neighbours, not counting the group.
 GroupCorrection correct_group(const map::MapGuard& lock, map::Map& map, const LoopMatch& loop,
-                              const geometry::PinholeCamera& camera) {
+                              const geometry::PinholeCamera& camera, int min_covisibility_weight) {
   GroupCorrection out;
   EssentialGraphInput& eg = out.graph;
   map::KeyFrame* kf = loop.keyframe.get();
@@ -273,7 +273,7 @@ GroupCorrection correct_group(const map::MapGuard& lock, map::Map& map, const Lo
   }
   const std::set<map::KeyFrame*> group_set(group.begin(), group.end());
   for (map::KeyFrame* k : group) {
-    k->update_connections();
+    k->update_connections(min_covisibility_weight);
     for (const auto& [n, w] : k->connections()) {
       if (!before[k].count(n) && !group_set.count(n)) eg.loop_connections[k].insert(n), ++out.links;
     }
@@ -294,8 +294,8 @@ bool LoopClosing::correct_loop(map::Map& map, const LoopMatch& loop) {
     const map::MapLock lock(map);
     const HoldTimer hold(longest_hold_ms_);
     if (kf->bad() || loop_kf->bad()) return false;
-    kf->update_connections();
-    corr = correct_group(lock, map, loop, camera_);
+    kf->update_connections(options_.min_covisibility_weight);
+    corr = correct_group(lock, map, loop, camera_, options_.min_covisibility_weight);
     graph = essential_graph_snapshot(lock, map, corr.graph);
     kf->add_loop_edge(loop_kf);  // for later loops' graphs (this one has its edge from the links)
     loop_kf->add_loop_edge(kf);
@@ -382,7 +382,7 @@ bool LoopClosing::try_merge(const std::shared_ptr<map::Map>& map, const map::Key
         const map::TwoMapLock lock(*map, *other);
         const HoldTimer hold(longest_hold_ms_);
         if (kf->bad() || match->loop_keyframe->bad()) return false;
-        ev = merge_maps(lock, *other, map, *match, camera_, graph);
+        ev = merge_maps(lock, *other, map, *match, camera_, graph, options_.min_covisibility_weight);
       }
       essential_graph_solve(graph);  // without the lock, as a loop correction's
       const map::MapLock lock(*map);

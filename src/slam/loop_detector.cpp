@@ -31,7 +31,7 @@ std::vector<uint8_t> has_point(const KeyframeCopy& kf) {
 // The expected pyramid level follows the distance ratio in kf1's units (|p_c2| / s_2_1).
 std::vector<int> project_between(const VerificationCopy& copy, const KeyframeCopy& kf1, const KeyframeCopy& kf2,
                                  const Sim3& S_2_1, const std::vector<uint8_t>& skip1, std::vector<uint8_t> taken2,
-                                 const geometry::PinholeCamera& camera, double radius) {
+                                 const geometry::PinholeCamera& camera, double radius, double nn_ratio) {
   const auto& f1 = *kf1.features;
   const auto& f2 = *kf2.features;
   for (size_t i = 0; i < taken2.size(); ++i) taken2[i] = taken2[i] || kf2.point(i) < 0;
@@ -59,7 +59,7 @@ std::vector<int> project_between(const VerificationCopy& copy, const KeyframeCop
   so.levels_below = 1;
   so.levels_above = 1;
   so.max_distance = feature::TH_HIGH;
-  so.nn_ratio = 1.0;
+  so.nn_ratio = nn_ratio;
   const auto m = feature::search_by_projection(queries, f2, so, taken2);
   std::vector<int> out(kf1.point_of.size(), -1);
   for (size_t k = 0; k < m.size(); ++k) out[from[k]] = m[k];
@@ -70,13 +70,13 @@ std::vector<int> project_between(const VerificationCopy& copy, const KeyframeCop
 // side's points into the other, kept when both directions agree. matched12[i1] = i2 or -1.
 int search_by_sim3(const VerificationCopy& copy, const KeyframeCopy& kf1, const KeyframeCopy& kf2,
                    std::vector<int>& matched12, const Sim3& S_1_2, const geometry::PinholeCamera& camera,
-                   double radius) {
+                   double radius, double nn_ratio) {
   std::vector<uint8_t> skip1(kf1.point_of.size(), 0), taken2(kf2.point_of.size(), 0);
   for (size_t i = 0; i < skip1.size(); ++i) {
     if (matched12[i] >= 0) skip1[i] = 1, taken2[static_cast<size_t>(matched12[i])] = 1;
   }
-  const auto m12 = project_between(copy, kf1, kf2, S_1_2.inverse(), skip1, taken2, camera, radius);
-  const auto m21 = project_between(copy, kf2, kf1, S_1_2, taken2, skip1, camera, radius);
+  const auto m12 = project_between(copy, kf1, kf2, S_1_2.inverse(), skip1, taken2, camera, radius, nn_ratio);
+  const auto m21 = project_between(copy, kf2, kf1, S_1_2, taken2, skip1, camera, radius, nn_ratio);
   int added = 0;
   for (size_t i1 = 0; i1 < skip1.size(); ++i1) {
     const int i2 = m12[i1];
@@ -140,7 +140,7 @@ std::vector<map::KeyFramePtr> LoopDetector::detect(const map::MapGuard& lock, co
   std::set<uint64_t> excluded{kf->id()};
   for (map::KeyFrame* n : connected) excluded.insert(n->id());
   place::QueryOptions q;
-  q.min_common_words_ratio = 0.8;
+  q.min_common_words_ratio = options_.min_common_words_ratio;
   q.min_score = min_score;
   q.skip = [&excluded](place::KeyframeId id) { return excluded.count(id) != 0; };
   const std::vector<map::KeyFramePtr> candidates = grouped_candidates(lock, map, kf->bow(), q);
@@ -270,7 +270,7 @@ std::optional<LoopMatch> LoopDetector::verify(VerificationCopy& copy, const Neig
       if (ransac.inlier[k]) matched12[static_cast<size_t>(used[k].i1)] = used[k].i2;
     }
     Sim3 S_1_2 = ransac.S_1_2;
-    search_by_sim3(copy, kf, cand, matched12, S_1_2, camera_, 7.5);
+    search_by_sim3(copy, kf, cand, matched12, S_1_2, camera_, options_.sim3_search_radius_px, options_.guided_nn_ratio);
     std::vector<optimize::Sim3Match> sm;
     std::vector<size_t> sm_index;
     for (size_t i1 = 0; i1 < matched12.size(); ++i1) {
@@ -341,7 +341,7 @@ std::optional<LoopMatch> LoopDetector::accept(const VerificationCopy& copy, cons
   so.levels_below = 1;
   so.levels_above = 0;
   so.max_distance = feature::TH_LOW;
-  so.nn_ratio = 1.0;
+  so.nn_ratio = options_.guided_nn_ratio;
   const auto m = feature::search_by_projection(queries, f1, so, taken);
   for (size_t k = 0; k < m.size(); ++k) {
     if (m[k] >= 0) matched[static_cast<size_t>(m[k])] = static_cast<int>(query_points[k]);

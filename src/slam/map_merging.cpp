@@ -76,7 +76,8 @@ int confirm_in_covisible(const map::TwoMapLock& /*lock: the proof*/, const LoopM
 }
 
 MapMergeEvent merge_maps(const map::TwoMapLock& lock, map::Map& from, const std::shared_ptr<map::Map>& into,
-                         const LoopMatch& match, const geometry::PinholeCamera& camera, EssentialGraphProblem& graph) {
+                         const LoopMatch& match, const geometry::PinholeCamera& camera, EssentialGraphProblem& graph,
+                         int min_covisibility_weight) {
   MapMergeEvent ev;
   map::KeyFrame* kf = match.keyframe.get();
   map::KeyFrame* other = match.loop_keyframe.get();
@@ -108,7 +109,7 @@ MapMergeEvent merge_maps(const map::TwoMapLock& lock, map::Map& from, const std:
   eg.current = kf;
   eg.loop = other;
   for (map::KeyFrame* k : group) {
-    k->update_connections();
+    k->update_connections(min_covisibility_weight);
     for (const auto& [n, w] : k->connections()) {
       if (moved.count(n)) eg.loop_connections[k].insert(n);
     }

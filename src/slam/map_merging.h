@@ -51,8 +51,10 @@ int confirm_in_covisible(const map::TwoMapLock& lock, const LoopMatch& match, co
 // of the matched and projected points, links, and the snapshot of the essential graph over
 // both parts (`graph`), which the caller solves without the lock and merges into `into`
 // (essential_graph.h). `lock` holds both maps; the caller has paused local mapping and keeps
-// it paused until the graph is merged.
+// it paused until the graph is merged. min_covisibility_weight: the covisibility graph's
+// (SlamOptions::min_covisibility_weight).
 MapMergeEvent merge_maps(const map::TwoMapLock& lock, map::Map& from, const std::shared_ptr<map::Map>& into, const LoopMatch& match,
-                         const geometry::PinholeCamera& camera, EssentialGraphProblem& graph);
+                         const geometry::PinholeCamera& camera, EssentialGraphProblem& graph,
+                         int min_covisibility_weight);
 
 }  // namespace darkslam::slam

@@ -15,15 +15,13 @@ Vec3 centre(const SE3& T_c_w) { return T_c_w.inverse().translation(); }
 
 double angle_between(const SE3& a, const SE3& b) { return Eigen::AngleAxisd(a.quat() * b.quat().inverse()).angle(); }
 
-// Frames further apart than this are not consecutive: their motion says little about speed.
-constexpr int64_t kMaxSampleGapNs = 500'000'000;
-
 }  // namespace
 
 void MotionBound::observe(int map_id, const map::KeyFramePtr& reference, const SE3& T_c_w, int64_t t_ns) {
   if (options_.speed_factor <= 0 || !reference) return;
   if (has_last_ && map_id != map_id_) reset();
-  if (has_last_ && t_ns > last_t_ns_ && t_ns - last_t_ns_ <= kMaxSampleGapNs) {
+  const auto max_gap_ns = static_cast<int64_t>(std::llround(options_.max_sample_gap_s * 1e9));
+  if (has_last_ && t_ns > last_t_ns_ && t_ns - last_t_ns_ <= max_gap_ns) {
     const double dt = static_cast<double>(t_ns - last_t_ns_) * 1e-9;
     samples_.push_back({t_ns, (centre(T_c_w) - centre(last_T_c_w_)).norm() / dt, angle_between(T_c_w, last_T_c_w_) / dt});
   }

@@ -33,6 +33,8 @@ struct MotionBoundOptions {
   // Added to the reachable angle: half the horizontal field of view (a view that still overlaps
   // the last one is always reachable); set from the camera.
   double min_angle_rad = 0.5;
+  // Frames further apart than this are not consecutive: their motion says little about speed.
+  double max_sample_gap_s = 0.5;
 };
 
 class MotionBound {

@@ -50,6 +50,12 @@ void add_init(io::OptionTable<O>& t) {
   t.push_back(io::number_option<O>("DarkSLAM.init.homographyAmbiguityRatio",
                                    DARKSLAM_FIELD(two_view.homography_ambiguity_ratio), io::within(0, 1),
                                    "the same for H's decompositions"));
+  t.push_back(io::number_option<O>("DarkSLAM.init.matchShare", DARKSLAM_FIELD(init_match_share), io::within(0, 1),
+                                   "a pair needs matches for this share of the reference's keypoints (see minMatches)"));
+  t.push_back(io::number_option<O>("DarkSLAM.init.checkErrorSigmas", DARKSLAM_FIELD(two_view.check_error_sigmas),
+                                   io::above(0), "a triangulated point reprojects within this many sigmas in both views"));
+  t.push_back(io::number_option<O>("DarkSLAM.init.infiniteParallaxCos", DARKSLAM_FIELD(two_view.infinite_parallax_cos),
+                                   io::within(0, 1), "rays whose angle has a cosine above this: a point at infinity, no parallax"));
 }
 
 void add_tracking(io::OptionTable<O>& t) {
@@ -97,10 +103,23 @@ void add_tracking(io::OptionTable<O>& t) {
   t.push_back(io::flag_option<O>("DarkSLAM.tracking.relocalize", DARKSLAM_FIELD(relocalize),
                                  "0: a lost tracker starts a new map at once (earlier maps come back by merging)"));
   t.push_back(io::number_option<O>("DarkSLAM.tracking.relocalizeSpeedFactor", DARKSLAM_FIELD(relocalize_speed_factor),
-                                   io::at_least(0), "a relocalized pose within this many times the fastest motion of the last 5 s (0: any)"));
+                                   io::at_least(0), "a relocalized pose within this many times the fastest motion of the last speedWindow (0: any)"));
   t.push_back(io::number_option<O>("DarkSLAM.tracking.relocalizeMinMatchShare",
                                    DARKSLAM_FIELD(relocalize_min_match_share), io::within(0, 1),
                                    "a relocalized frame matches at least this share of what tracking matched (0: no check)"));
+  t.push_back(io::integer_option<O>("DarkSLAM.tracking.relocalizeConfirmFrames",
+                                    DARKSLAM_FIELD(search.relocalize_confirm_frames), 0, kMany,
+                                    "frames after a relocalized one that must each confirm it against the local map"));
+  t.push_back(io::number_option<O>("DarkSLAM.tracking.matchShareSeconds", DARKSLAM_FIELD(search.match_share_seconds),
+                                   io::above(0), "s of tracking's match shares that relocalizeMinMatchShare compares with ..."));
+  t.push_back(io::integer_option<O>("DarkSLAM.tracking.matchShareMinFrames", DARKSLAM_FIELD(search.match_share_min_frames),
+                                    1, kMany, "... and at least this many frames of them (fewer: no check)"));
+  t.push_back(io::number_option<O>("DarkSLAM.tracking.speedSampleMaxGap", DARKSLAM_FIELD(search.speed_sample_max_gap_s),
+                                   io::above(0), "s; frames further apart give no speed for relocalizeSpeedFactor ..."));
+  t.push_back(io::number_option<O>("DarkSLAM.tracking.speedWindow", DARKSLAM_FIELD(search.speed_window_s), io::above(0),
+                                   "s; ... whose bound is the fastest speed and turn of this long ..."));
+  t.push_back(io::number_option<O>("DarkSLAM.tracking.reachDepthShare", DARKSLAM_FIELD(search.reach_depth_share),
+                                   io::at_least(0), "... plus this share of the reference keyframe's median depth"));
   t.push_back(io::number_option<O>("DarkSLAM.keyframe.refRatio", DARKSLAM_FIELD(keyframe_ref_ratio), ratio,
                                    "a new keyframe when tracking fewer than this share of the reference's points"));
   t.push_back(io::integer_option<O>("DarkSLAM.keyframe.minInliers", DARKSLAM_FIELD(keyframe_min_inliers), 0, kMany,
@@ -137,11 +156,22 @@ void add_relocalization(io::OptionTable<O>& t) {
                                    "its window"));
   t.push_back(io::integer_option<O>(k + "fineMaxDistance", DARKSLAM_FIELD(relocalization.fine_max_distance), 0, 256,
                                     "its largest descriptor distance (bits)"));
+  t.push_back(io::number_option<O>(k + "guidedRatio", DARKSLAM_FIELD(relocalization.guided_nn_ratio),
+                                   io::Interval{0, 1, true}, "ratio test of both guided searches"));
 }
 
 void add_mapping(io::OptionTable<O>& t) {
   t.push_back(io::integer_option<O>("DarkSLAM.mapping.baIterations", DARKSLAM_FIELD(local_ba_iterations), 1, kMany,
                                     "local BA iterations of the first pass (then twice as many without outliers)"));
+  t.push_back(io::integer_option<O>("DarkSLAM.mapping.minCovisibilityWeight", DARKSLAM_FIELD(min_covisibility_weight), 1,
+                                    kMany, "keyframes sharing this many points are linked (else the best one)"));
+  t.push_back(io::integer_option<O>("DarkSLAM.mapping.probationKeyframes", DARKSLAM_FIELD(probation_keyframes), 1, kMany,
+                                    "keyframes a new point stays on probation ..."));
+  t.push_back(io::integer_option<O>("DarkSLAM.mapping.probationMinObservations",
+                                    DARKSLAM_FIELD(probation_min_observations), 0, kMany,
+                                    "... culled from one keyframe before its end when seen by at most this many"));
+  t.push_back(io::number_option<O>("DarkSLAM.mapping.scaleConsistencyFactor", DARKSLAM_FIELD(triangulation_scale_factor),
+                                   io::above(0), "a new point's two levels agree with its distances within this times the scale factor"));
   t.push_back(io::integer_option<O>("DarkSLAM.mapping.covisibles", DARKSLAM_FIELD(covisible_for_triangulation), 1, kMany,
                                     "neighbours a new keyframe triangulates with"));
   t.push_back(io::number_option<O>("DarkSLAM.mapping.minParallaxDeg", DARKSLAM_FIELD(triangulation_min_parallax_deg),
@@ -191,6 +221,12 @@ void add_loops_and_ba(io::OptionTable<O>& t) {
                                    "window for the loop's covisible points, times the level's scale"));
   t.push_back(io::integer_option<O>(k + "minMatches", DARKSLAM_FIELD(loop_detector.min_total_matches), 1, kMany,
                                     "matches in all a loop needs"));
+  t.push_back(io::number_option<O>(k + "minCommonWordsRatio", DARKSLAM_FIELD(loop_detector.min_common_words_ratio),
+                                   io::within(0, 1), "candidates share this share of the best one's common words"));
+  t.push_back(io::number_option<O>(k + "sim3SearchRadius", DARKSLAM_FIELD(loop_detector.sim3_search_radius_px),
+                                   io::above(0), "window of the Sim(3)-guided point search, times the level's scale"));
+  t.push_back(io::number_option<O>(k + "guidedRatio", DARKSLAM_FIELD(loop_detector.guided_nn_ratio),
+                                   io::Interval{0, 1, true}, "ratio test of the Sim(3)-guided searches (1: none)"));
   const std::string m = "DarkSLAM.mapMerging.";
   t.push_back(io::integer_option<O>(m + "covisiblesChecked", DARKSLAM_FIELD(merging.covisibles_checked), 0, kMany,
                                     "a place found in an earlier map is checked in this many of the keyframe's best neighbours ..."));

@@ -37,6 +37,17 @@ struct TrackingSearchOptions {
   int local_covisibles = 10;             // best covisible neighbours taken per such keyframe
   int min_inliers_after_reloc = 50;      // local-map inliers needed in the second after a relocalization
   int small_map_keyframes = 5;           // a lost map this small is replaced at once, not relocalized in
+  // Frames after a relocalized one that must each confirm it against the local map.
+  int relocalize_confirm_frames = 2;
+  // Tracking's match share (inliers over local-map points in view) is kept over this long, and
+  // at least this many frames, as what a relocalization must match (relocalizeMinMatchShare).
+  double match_share_seconds = 3.0;
+  int match_share_min_frames = 10;
+  // Frames further apart than this are not consecutive for the speeds the relocalization's
+  // motion bound keeps (slam/motion_bound.h).
+  double speed_sample_max_gap_s = 0.5;
+  double speed_window_s = 5.0;           // ... the fastest speed of this long is the bound's
+  double reach_depth_share = 0.25;       // ... plus this share of the reference's median depth
 };
 
 // Relocalization (slam/relocalizer.cpp; Mur-Artal et al. 2015, Sec. V-B).
@@ -55,6 +66,7 @@ struct RelocalizationOptions {
   int fine_min_inliers = 30;       // a second, narrower search when at least this many
   double fine_radius_px = 3;
   int fine_max_distance = 64;
+  double guided_nn_ratio = 0.9;    // ratio test of both guided searches (ORB-SLAM2's SearchByProjection)
 };
 
 // Loop detection and verification (slam/loop_detector.h).
@@ -67,6 +79,10 @@ struct LoopDetectorOptions {
   int min_sim3_inliers = 20;
   double search_radius_px = 10;    // projecting the loop's covisible points
   int min_total_matches = 40;
+  // Database candidates share at least this share of the best candidate's common words (ORB-SLAM2).
+  double min_common_words_ratio = 0.8;
+  double sim3_search_radius_px = 7.5;  // SearchBySim3's window, times the level's scale (ORB-SLAM2)
+  double guided_nn_ratio = 1.0;    // ratio test of the Sim(3)-guided searches (1: none, as ORB-SLAM2)
   uint64_t seed = 0;               // (SlamOptions::seed)
 };
 
@@ -98,6 +114,9 @@ struct SlamOptions {
   int init_max_frames = 30;          // a reference older than this is replaced (too much motion)
   int init_min_map_points = 100;     // after the initial BA, else start again
   int init_ba_iterations = 20;       // the initial map's bundle adjustment
+  // A pair needs matches for this share of the reference's keypoints (between two-view's
+  // minTriangulated and minMatches; Initializer::points_needed).
+  double init_match_share = 0.05;
   double frame_rate_hz = 30.0;       // Camera.fps; keyframe spacing in frames
 
   int min_inliers_tracking = 30;     // local-map tracking succeeds with at least this many
@@ -124,6 +143,17 @@ struct SlamOptions {
   double relocalize_min_match_share = 0.5;
 
   int local_ba_iterations = 5;       // first pass (then 10 without outliers)
+  // Keyframes sharing at least this many points are linked in the covisibility graph (ORB-SLAM's
+  // theta_min; KeyFrame::update_connections).
+  int min_covisibility_weight = 15;
+  // A new point is on probation for this many keyframes after its first; from one keyframe
+  // before the end of it, it is culled when at most probation_min_observations keyframes see it
+  // (ORB-SLAM2's 3 and 2, monocular).
+  int probation_keyframes = 3;
+  int probation_min_observations = 2;
+  // The two keypoints of a new point must be at pyramid levels whose scale ratio matches their
+  // distance ratio within this times the scale factor (ORB-SLAM2's 1.5).
+  double triangulation_scale_factor = 1.5;
   int covisible_for_triangulation = 20;
   // Culling (ORB-SLAM2's rules): a new point found in fewer than this share of the frames
   // that should have seen it goes; a keyframe goes when this share of its points is seen by

@@ -41,7 +41,7 @@ int optimize(Frame &frame, const geometry::PinholeCamera &camera) {
 // its neighbours see the same place and add the points a dark, blurred first
 // view misses).
 int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::PinholeCamera &camera, double radius,
-                  int max_distance, int covisibles) {
+                  int max_distance, int covisibles, double nn_ratio) {
   std::set<const map::MapPoint *> have;
   std::vector<uint8_t> taken(frame.size(), 0);
   for (size_t i = 0; i < frame.size(); ++i) {
@@ -76,7 +76,7 @@ int guided_search(Frame &frame, const map::KeyFrame &candidate, const geometry::
   so.levels_below = 1;
   so.levels_above = 1;
   so.max_distance = max_distance;
-  so.nn_ratio = 0.9;
+  so.nn_ratio = nn_ratio;
   so.check_orientation = true;
   const auto m = feature::search_by_projection(queries, *frame.features, so, taken);
   int n = 0;
@@ -196,10 +196,12 @@ int refine(const map::MapGuard &lock, Frame &frame, const map::Map &map, const C
   if (n < ro.pnp_min_inliers) return 0;
   const int need = ro.min_inliers;
   if (n < need) {
-    if (n + guided_search(frame, *c.kf, camera, ro.guided_radius_px, ro.guided_max_distance, ro.covisibles) >= need)
+    if (n + guided_search(frame, *c.kf, camera, ro.guided_radius_px, ro.guided_max_distance, ro.covisibles,
+                          ro.guided_nn_ratio) >= need)
       n = optimize(frame, camera);
     if (n > ro.fine_min_inliers && n < need) {
-      if (n + guided_search(frame, *c.kf, camera, ro.fine_radius_px, ro.fine_max_distance, ro.covisibles) >= need)
+      if (n + guided_search(frame, *c.kf, camera, ro.fine_radius_px, ro.fine_max_distance, ro.covisibles,
+                            ro.guided_nn_ratio) >= need)
         n = optimize(frame, camera);
     }
   }

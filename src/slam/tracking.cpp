@@ -26,6 +26,9 @@ MotionBoundOptions motion_bound_options(const SlamOptions& o, const geometry::Pi
   MotionBoundOptions m;
   m.speed_factor = o.relocalize_speed_factor;
   m.min_angle_rad = std::atan(0.5 * camera.width() / camera.fx());  // half the horizontal field of view
+  m.max_sample_gap_s = o.search.speed_sample_max_gap_s;
+  m.window_s = o.search.speed_window_s;
+  m.depth_share = o.search.reach_depth_share;
   return m;
 }
 }  // namespace
@@ -93,12 +96,15 @@ bool Tracking::return_to_lost_map(Frame& frame, TrackOutcome& out) {
 
 void Tracking::remember_match_share(double share) {
   match_shares_.push_back(share);
-  const size_t keep = static_cast<size_t>(std::max(10.0, kMatchShareHistorySeconds * options_.frame_rate_hz));
+  const size_t keep = static_cast<size_t>(std::max(static_cast<double>(options_.search.match_share_min_frames),
+                                                   options_.search.match_share_seconds * options_.frame_rate_hz));
   while (match_shares_.size() > keep) match_shares_.pop_front();
 }
 
 std::string Tracking::unconfirmed_relocalization(double share) const {
-  if (options_.relocalize_min_match_share <= 0 || match_shares_.size() < 10) return {};
+  if (options_.relocalize_min_match_share <= 0 ||
+      match_shares_.size() < static_cast<size_t>(options_.search.match_share_min_frames))
+    return {};
   const double typical = median({match_shares_.begin(), match_shares_.end()});
   if (share >= options_.relocalize_min_match_share * typical) return {};
   return fmt::format("relocalization not confirmed by the local map: {:.0f}% of its points in view match, tracking "
@@ -215,11 +221,11 @@ TrackOutcome Tracking::track(Frame frame) {
   int inliers = 0;
   double match_share = 0;
   if (ok) ok = track_local_map(frame, inliers, match_share);
-  // The relocalized frame and the next kConfirmFrames must each match the local map as tracking
+  // The relocalized frame and the next relocalize_confirm_frames must each match the local map as tracking
   // did: evidence for the place accumulates over views (a false place matched 27% once against
   // tracking's 53%, then 20-25%).
   const bool confirming = options_.relocalize_min_match_share > 0 && last_reloc_frame_ &&
-                          frame.index <= *last_reloc_frame_ + kConfirmFrames;
+                          frame.index <= *last_reloc_frame_ + confirm_frames();
   if (confirming) {
     std::string why = ok ? unconfirmed_relocalization(match_share)
                          : fmt::format("lost {} frame(s) after relocalizing: {} inliers", frame.index - *last_reloc_frame_,
@@ -230,7 +236,7 @@ TrackOutcome Tracking::track(Frame frame) {
     }
   }
   if (ok && !confirming) remember_match_share(match_share);
-  if (!confirming || frame.index == *last_reloc_frame_ + kConfirmFrames) returned_from_.reset();
+  if (!confirming || frame.index == *last_reloc_frame_ + confirm_frames()) returned_from_.reset();
   out.map_id = map_->id();
   out.inliers = inliers;
   if (!ok) {
@@ -349,8 +355,8 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
       p->update_normal_and_depth();
       points.push_back(p);
     }
-    kf0->update_connections();
-    kf1->update_connections();
+    kf0->update_connections(options_.min_covisibility_weight);
+    kf1->update_connections(options_.min_covisibility_weight);
   }
   // Full BA of the two views (kf0 fixed), then scale so the median depth is 1.
   std::vector<optimize::BAKeyframe> kfs = {{kf0->T_c_w(), true}, {kf1->T_c_w(), false}};

@@ -194,8 +194,7 @@ class Tracking {
   // against it.
   MotionBound motion_bound_;
   // Local-map match shares of the last frames tracked (not relocalized).
-  static constexpr double kMatchShareHistorySeconds = 3.0;
-  static constexpr size_t kConfirmFrames = 2;  // after the relocalized one
+  size_t confirm_frames() const { return static_cast<size_t>(options_.search.relocalize_confirm_frames); }
   std::deque<double> match_shares_;
   // The empty new map given up by return_to_lost_map, until the relocalization is confirmed.
   std::shared_ptr<map::Map> returned_from_;

@@ -86,7 +86,7 @@ std::shared_ptr<Map> make_map(const geometry::PinholeCamera& camera, uint32_t se
     p->increase_found(static_cast<int>(rng() % 3));
     m->add_point(p);
   }
-  for (auto& kf : kfs) kf->update_connections();
+  for (auto& kf : kfs) kf->update_connections(15);  // ORB-SLAM's theta_min
   // A culled keyframe and a culled point: neither is saved.
   kfs[4]->set_bad();
   m->erase_keyframe(kfs[4].get());

@@ -47,7 +47,7 @@ TEST(Map, CovisibilityWeightsAndSpanningTree) {
     if (j >= 20) link(p, 2, j);
     m.add_point(p);
   }
-  for (auto& kf : kfs) kf->update_connections();
+  for (auto& kf : kfs) kf->update_connections(15);  // ORB-SLAM's theta_min
   EXPECT_EQ(kfs[0]->weight(kfs[1].get()), 40);
   EXPECT_EQ(kfs[1]->weight(kfs[2].get()), 30);
   EXPECT_EQ(kfs[0]->weight(kfs[2].get()), 20);
@@ -90,7 +90,7 @@ TEST(Map, ACulledKeyframeIsFreedAndItsPoseToItsParentKeptInTheMapsTable) {
   kfs[1]->set_point(100, only_kf1);
   const std::weak_ptr<MapPoint> weak_point = only_kf1;
   only_kf1.reset();
-  for (auto& kf : kfs) kf->update_connections();
+  for (auto& kf : kfs) kf->update_connections(15);  // ORB-SLAM's theta_min
   const std::weak_ptr<const feature::FrameFeatures> weak_features = kfs[1]->features_ptr();
   const SE3 T_c1_w = kfs[1]->T_c_w();
   ASSERT_EQ(kfs[1]->parent(), kfs[0].get());
@@ -194,7 +194,7 @@ TEST(KeyFrameLink, TheGraphDoesNotKeepAKeyframeAlive) {
     points.push_back(std::make_shared<MapPoint>(j, Vec3(0.01 * j, 0, 2), 0));
     for (auto& kf : kfs) points.back()->add_observation(kf.get(), j), kf->set_point(j, points.back());
   }
-  for (auto& kf : kfs) kf->update_connections();
+  for (auto& kf : kfs) kf->update_connections(15);  // ORB-SLAM's theta_min
   ASSERT_EQ(kfs[1]->parent(), kfs[0].get());
   ASSERT_EQ(kfs[0]->weight(kfs[1].get()), 30);
   const std::weak_ptr<KeyFrame> weak1 = kfs[1];

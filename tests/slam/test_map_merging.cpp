@@ -91,7 +91,7 @@ SyntheticMap make_map(int id, const World& w, const std::vector<SE3>& T_c_A, con
     m.map->add_keyframe(kf);
     m.kfs.push_back(kf);
   }
-  for (auto& kf : m.kfs) kf->update_connections();
+  for (auto& kf : m.kfs) kf->update_connections(15);  // ORB-SLAM's theta_min
   for (auto& p : m.point_of) {
     if (!p) continue;
     p->update_descriptor();
@@ -147,7 +147,7 @@ TEST(MapMerging, RecoversAKnownSim3AndMovesTheMap) {
   slam::EssentialGraphProblem graph;
   const slam::MapMergeEvent ev = [&] {
     const map::TwoMapLock lock(*a.map, *b.map);
-    return slam::merge_maps(lock, *a.map, b.map, match, test_camera(), graph);
+    return slam::merge_maps(lock, *a.map, b.map, match, test_camera(), graph, 15);  // ORB-SLAM's theta_min
   }();
   EXPECT_EQ(graph.stats.nodes, 8u) << "the graph spans both parts";
   slam::essential_graph_solve(graph);

@@ -146,7 +146,13 @@ TEST(ViewBrowser, LiveRunPageFollowsTheFrames) {
   ASSERT_TRUE(first.value("ready", false)) << first.dump() << "\n" << run.output();
   std::this_thread::sleep_for(std::chrono::seconds(1));
   ASSERT_TRUE(run.running()) << "the run ended before the second look: " << run.output();
-  const nlohmann::json second = page_summary(url);
+  nlohmann::json second = page_summary(url);
+  // The frame's two images come from the run's encoder thread; on a loaded machine they can miss
+  // the browser's time budget (5 s of virtual time), so look again, up to twice, while the run goes.
+  for (int again = 0; again < 2 && second.value("ready", false) && run.running() &&
+                      (second["images"]["raw"] == 0 || second["images"]["enhanced"] == 0);
+       ++again)
+    second = page_summary(url);
   ASSERT_TRUE(second.value("ready", false)) << second.dump() << "\n" << run.output();
   EXPECT_EQ(second["mode"], "live");
   ASSERT_TRUE(first["frame"].is_number() && second["frame"].is_number()) << first.dump() << "\n" << second.dump();
