@@ -44,7 +44,8 @@ struct BAOptions {
   BaSolver solver = BaSolver::Ceres;
   // Schur only: its pose-point blocks (144 bytes per observation of a free pose) are kept from
   // the linearization to the solves while they fit in this (about 29k observations: every
-  // local BA), else computed again in each solve, the same numbers about 20% slower: a global
+  // local BA), else computed again in each solve, the same numbers 3-7% slower (80 keyframes,
+  // 34k observations; docs/benchmarks.md): a global
   // BA's working set then grows with its points and its reduced system, not 144 bytes per
   // observation (issue 23's memory bound).
   size_t schur_max_stored_block_bytes = size_t{4} << 20;

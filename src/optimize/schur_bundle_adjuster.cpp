@@ -127,12 +127,18 @@ class Solver {
   }
 
  private:
+  // Every keyframe's rotation matrix at the current values (residual()'s R_c_w).
+  void rotations(std::vector<Mat33>& R) const {
+    R.resize(kfs_.size());
+    for (size_t i = 0; i < kfs_.size(); ++i) R[i] = poses_[i].q.toRotationMatrix();
+  }
+
   // Cost at the current values; false when a residual cannot be evaluated.
   bool evaluate(double& cost) const {
     cost = 0;
     WhitenedResidual res;
-    std::vector<Mat33> R(kfs_.size());
-    for (size_t i = 0; i < kfs_.size(); ++i) R[i] = poses_[i].q.toRotationMatrix();
+    std::vector<Mat33> R;
+    rotations(R);
     for (size_t a : active_) {
       const auto& ob = obs_[a];
       if (!residual(R[ob.keyframe], poses_[ob.keyframe], pts_[ob.point].p_w, ob, k_, false, res)) return false;
@@ -150,8 +156,7 @@ class Solver {
     gp_.assign(static_cast<size_t>(n_poses_), Vec6::Zero());
     V_.assign(static_cast<size_t>(n_points_), Mat33::Zero());
     gl_.assign(static_cast<size_t>(n_points_), Vec3::Zero());
-    R_.resize(kfs_.size());
-    for (size_t i = 0; i < kfs_.size(); ++i) R_[i] = poses_[i].q.toRotationMatrix();
+    rotations(R_);
     WhitenedResidual res;
     for (size_t n = 0; n < active_.size(); ++n) {
       const auto& ob = obs_[active_[n]];
@@ -174,7 +179,7 @@ class Solver {
   // w J_pose^T J_point of active observation n (a free pose) at the linearization point, where
   // the values are whenever solve() runs: kept from linearize(), or computed again with the same
   // operations (the same numbers) when the problem is too large to keep them
-  // (SchurBaLimits::kMaxStoredBlockBytes).
+  // (BAOptions::schur_max_stored_block_bytes).
   Mat63 pose_point_block(size_t n) const {
     if (store_blocks_) return W_[n];
     const auto& ob = obs_[active_[n]];
@@ -186,7 +191,6 @@ class Solver {
     W.noalias() = w * res.J_pose.transpose() * res.J_point;
     return W;
   }
-
 
   // Ceres' Jacobi scaling, from the first linearization.
   void compute_scaling() {

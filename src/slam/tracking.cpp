@@ -366,7 +366,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
     pts.push_back({points[j]->position()});
     size_t k = 0;
     for (const map::KeyFramePtr& kf : {kf0, kf1}) {
-      const size_t idx = points[j]->observations().at(kf.get());
+      const size_t idx = points[j]->index_in(kf.get());
       const auto& f = kf->features();
       obs.push_back({k++, j, f.undistorted_px[idx], f.levels.inv_sigma2[static_cast<size_t>(f.level(static_cast<int>(idx)))]});
     }

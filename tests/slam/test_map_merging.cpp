@@ -124,7 +124,7 @@ TEST(MapMerging, RecoversAKnownSim3AndMovesTheMap) {
     const auto& pb = b.point_of[i];
     const auto& pa = a.point_of[i];
     if (!pb || !pa || !pb->is_in(kb.get()) || !pa->is_in(ka.get())) continue;
-    const size_t ib = pb->observations().at(kb.get()), ia = pa->observations().at(ka.get());
+    const size_t ib = pb->index_in(kb.get()), ia = pa->index_in(ka.get());
     corr.push_back({kb->T_c_w() * pb->position(), ka->T_c_w() * pa->position(), kb->features().undistorted_px[ib],
                     ka->features().undistorted_px[ia]});
     matched[ib] = pa;
