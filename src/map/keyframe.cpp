@@ -67,7 +67,7 @@ void KeyFrame::update_connections(int min_weight) {
     if (!links.count(kf)) kf->erase_connection(this);
   connections_ = KeyFrameLinkMap<int>(links.begin(), links.end());
   sort_connections();
-  if (!parent_ && id_ != 0 && best && best->id() < id_) set_parent(best);
+  if (!parent_ && !root_ && best && best->id() < id_) set_parent(best);
 }
 
 std::vector<KeyFrame*> KeyFrame::best_covisibles(size_t n) const {
@@ -96,7 +96,10 @@ int KeyFrame::weight(KeyFrame* kf) const {
 void KeyFrame::set_parent(KeyFrame* parent) {
   if (parent_) parent_->erase_child(this);
   parent_ = parent;
-  if (parent_) parent_->children_.insert(this);
+  if (parent_) {
+    parent_->children_.insert(this);
+    root_ = false;
+  }
 }
 
 void KeyFrame::erase_child(const KeyFrame* child) {
@@ -104,7 +107,7 @@ void KeyFrame::erase_child(const KeyFrame* child) {
 }
 
 void KeyFrame::set_bad() {
-  if (bad_ || id_ == 0 || !parent_) return;
+  if (bad_ || root_ || !parent_) return;
   for (auto& [kf, w] : connections_) kf->erase_connection(this);
   connections_.clear();
   ordered_.clear();

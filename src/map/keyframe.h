@@ -59,10 +59,16 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   std::vector<KeyFrame*> covisibles_with_weight(int min_weight) const;
   int weight(KeyFrame* kf) const;
 
-  // Spanning tree.
+  // Spanning tree. A map's root is its first keyframe (the initialization's reference; the
+  // first keyframe of a loaded map): it has no parent, takes none from its connections and is
+  // never culled, whatever its id (ids run on across the maps of a run). set_parent() with a
+  // keyframe makes a root an ordinary node (map merging hangs one map's tree under the other's
+  // root).
   KeyFrame* parent() const { return parent_.get(); }
   const KeyFrameLinkSet& children() const { return children_; }
   void set_parent(KeyFrame* parent);
+  void make_root() { root_ = true; }
+  bool is_root() const { return root_; }
 
   // Loop edges (loop closing): kept in the essential graph for good; such keyframes are never
   // culled.
@@ -75,7 +81,7 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   // (size() is 0 after it). Map::erase_keyframe then keeps what the trajectory needs of it
   // (its pose relative to its parent, and the parent's id: map::RetiredKeyframe), and the
   // object is freed once no shared_ptr holds it; nothing in the graph points to it any more.
-  // The caller holds the map mutex. The first keyframe of a map is never removed.
+  // The caller holds the map mutex. A map's root is never removed: set_bad() leaves it as it is.
   void set_bad();
   // A removed keyframe's pose relative to its parent when it was removed (ORB-SLAM2's mTcp),
   // for the map's table of culled keyframes.
@@ -118,6 +124,7 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   KeyFrameLinkSet children_;
   KeyFrameLinkSet loop_edges_;
   bool bad_ = false;
+  bool root_ = false;
   SE3 T_c_parent_;
   place::BowVector bow_;
   std::shared_ptr<const feature::FeatureGroups> bow_groups_ = std::make_shared<const feature::FeatureGroups>();

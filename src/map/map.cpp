@@ -1,6 +1,8 @@
 #include "map/map.h"
 
-#include <cassert>
+#include <fmt/format.h>
+
+#include <stdexcept>
 #include <utility>
 
 namespace darkslam::map {
@@ -13,9 +15,14 @@ void Map::add_point(const MapPointPtr& p) { points_[p->id()] = p; }
 void Map::erase_keyframe(const KeyFrame* kf) {
   const auto it = keyframes_.find(kf->id());
   if (it == keyframes_.end()) return;
+  // set_bad() unlinked it from the graph and fixed its parent and its pose relative to it; a
+  // keyframe it refused (a map's root) would be freed while still linked.
+  if (!kf->bad() || !kf->parent()) {
+    throw std::logic_error(fmt::format("map {}: keyframe {} erased while still in the graph ({})", id_, kf->id(),
+                                       kf->is_root() ? "the map's root" : "not set bad"));
+  }
   if (database_) database_->erase(kf->id());
-  assert(kf->bad() && kf->parent());  // set_bad() fixed its parent and its pose relative to it
-  if (kf->parent()) retired_[kf->id()] = {kf->parent()->id(), kf->T_c_parent()};
+  retired_[kf->id()] = {kf->parent()->id(), kf->T_c_parent()};
   keyframes_.erase(it);
 }
 void Map::erase_point(const MapPoint* p) { points_.erase(p->id()); }

@@ -462,6 +462,8 @@ std::shared_ptr<Map> deserialize_map(std::span<const uint8_t> bytes, const std::
         fail("{}: corrupt: keyframe {} has parent {}, which is not in the map", what, kf.id(), pk.parent);
       }
       kf.set_parent(it->second.get());
+    } else {
+      kf.make_root();
     }
   }
   map->set_next_ids(next_kf_id, next_point_id);

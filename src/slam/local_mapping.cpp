@@ -389,7 +389,7 @@ void LocalMapping::cull_keyframes(map::KeyFrame& kf) {
   const int kObsThreshold = options_.mapping_redundant_observers;
   int culled = 0;
   for (map::KeyFrame* k : kf.covisibles_with_weight(1)) {
-    if (k->id() == 0 || k->bad() || !k->loop_edges().empty()) continue;
+    if (!k->parent() || k->bad() || !k->loop_edges().empty()) continue;  // a root (or not yet in the tree) stays
     int n_points = 0, redundant = 0;
     for (size_t i = 0; i < k->size(); ++i) {
       const auto& p = k->point(i);

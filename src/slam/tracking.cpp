@@ -337,6 +337,7 @@ bool Tracking::create_initial_map(Frame& frame, const InitializationResult& init
   auto kf0 = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), ref.index, ref.t_ns, ref.features, SE3());
   auto kf1 = std::make_shared<map::KeyFrame>(map_->next_keyframe_id(), frame.index, frame.t_ns, frame.features,
                                              init.two_view.T_c2_c1);
+  kf0->make_root();
   Frame ref_copy = ref;
   set_keyframe_bow(*kf0, ref_copy);
   set_keyframe_bow(*kf1, frame);

@@ -68,6 +68,48 @@ TEST(Map, CovisibilityWeightsAndSpanningTree) {
   EXPECT_FALSE(kfs[0]->bad());
 }
 
+// A later map's root has an id above 0 (ids run on across the maps of a run). Once map merging
+// hung the earlier map's tree under it, its best covisible can be an earlier keyframe of smaller
+// id: taking it as parent would close a cycle through the earlier root, and culling it would
+// free a keyframe that is still linked.
+TEST(Map, ALaterMapsRootStaysTheRootAndIsNeverCulled) {
+  Map m(1);
+  auto kf = [&](int k) {
+    auto f = std::make_shared<KeyFrame>(m.next_keyframe_id(), static_cast<size_t>(k), k, random_features(100, k + 21),
+                                        SE3(Quat::Identity(), Vec3(-0.1 * k, 0, 0)));
+    m.add_keyframe(f);
+    return f;
+  };
+  const KeyFramePtr old0 = kf(0), old1 = kf(1), root = kf(2), next = kf(3);
+  old0->make_root();
+  root->make_root();
+  auto see = [&](size_t j, std::initializer_list<KeyFrame*> by) {
+    auto p = std::make_shared<MapPoint>(m.next_point_id(), Vec3(0.01 * static_cast<double>(j), 0, 2), 0);
+    for (KeyFrame* k : by) {
+      p->add_observation(k, j);
+      k->set_point(j, p);
+    }
+    m.add_point(p);
+  };
+  for (size_t j = 0; j < 20; ++j) see(j, {old0.get(), old1.get()});
+  for (size_t j = 20; j < 40; ++j) see(j, {root.get(), next.get()});
+  old1->update_connections(15);
+  next->update_connections(15);
+  ASSERT_EQ(old1->parent(), old0.get());
+  ASSERT_EQ(next->parent(), root.get());
+  old0->set_parent(root.get());  // as map merging joins the two trees
+  EXPECT_FALSE(old0->is_root());
+  for (size_t j = 40; j < 80; ++j) see(j, {root.get(), old1.get()});  // the seam: more than with `next`
+  root->update_connections(15);
+  ASSERT_EQ(root->best_covisibles(1).front(), old1.get());
+  EXPECT_TRUE(root->is_root());
+  EXPECT_EQ(root->parent(), nullptr) << "no parent of its own: old1's chain leads back to it";
+  root->set_bad();
+  EXPECT_FALSE(root->bad());
+  EXPECT_THROW(m.erase_keyframe(root.get()), std::logic_error);
+  EXPECT_EQ(m.n_keyframes(), 4u);
+}
+
 TEST(Map, ACulledKeyframeIsFreedAndItsPoseToItsParentKeptInTheMapsTable) {
   Map m(0);
   std::vector<KeyFramePtr> kfs;

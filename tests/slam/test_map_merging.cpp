@@ -2,6 +2,8 @@
 // scale (issue 19: the Sim(3) between them is recovered within 1%).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <random>
 #include <set>
 
@@ -88,6 +90,7 @@ SyntheticMap make_map(int id, const World& w, const std::vector<SE3>& T_c_A, con
       m.point_of[i]->add_observation(kf.get(), j);
       kf->set_point(j, m.point_of[i]);
     }
+    if (k == 0) kf->make_root();  // as the initialization makes a map's first keyframe
     m.map->add_keyframe(kf);
     m.kfs.push_back(kf);
   }
@@ -179,6 +182,36 @@ TEST(MapMerging, RecoversAKnownSim3AndMovesTheMap) {
   }
   // One spanning tree: A's root hangs under B's.
   EXPECT_EQ(a.kfs.front()->parent(), b.kfs.front().get());
+  EXPECT_FALSE(a.kfs.front()->is_root());
+  // ... and stays one tree when the graph is updated after the merge, as local mapping does:
+  // B's root, whose best covisibles now include A's keyframes of smaller ids, takes no parent
+  // (it would close a cycle through A's old root), and it is never culled, whatever its id.
+  KeyFrame* root = b.kfs.front().get();
+  const map::MapLock lock(*b.map);
+  const auto parentless = [&] {
+    std::set<uint64_t> ids;
+    for (const auto& [id, kf] : b.map->keyframes())
+      if (!kf->parent()) ids.insert(id);
+    return ids;
+  };
+  const std::set<uint64_t> parentless_before = parentless();
+  for (const auto& [id, kf] : b.map->keyframes()) kf->update_connections(15);
+  ASSERT_NE(root->id(), 0u);
+  ASSERT_TRUE(std::any_of(root->connections().begin(), root->connections().end(),
+                          [&](const auto& c) { return c.first.id() < root->id(); }))
+      << "the test needs B's root covisible with a keyframe of smaller id";
+  EXPECT_TRUE(root->is_root());
+  EXPECT_EQ(root->parent(), nullptr);
+  EXPECT_EQ(parentless(), parentless_before);
+  for (const auto& [id, kf] : b.map->keyframes()) {
+    const KeyFrame* k = kf.get();
+    for (size_t steps = 0; k->parent() && steps <= b.map->n_keyframes(); ++steps) k = k->parent();
+    EXPECT_EQ(k->parent(), nullptr) << "keyframe " << id << ": its parents form a cycle";
+  }
+  root->set_bad();
+  EXPECT_FALSE(root->bad());
+  EXPECT_THROW(b.map->erase_keyframe(root), std::logic_error) << "a root would be freed while still linked";
+  EXPECT_EQ(b.map->n_keyframes(), 8u);
   // Ids stay unique across the maps.
   std::set<uint64_t> kf_ids;
   for (const auto& [id, kf] : b.map->keyframes()) kf_ids.insert(kf->id());
