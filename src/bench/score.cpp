@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "eval/alignment.h"
 #include "eval/tracking_states.h"
 #include "io/state_log.h"
 #include "io/text.h"
@@ -111,6 +112,11 @@ void score_outputs(const fs::path& run_dir, const PreparedSequence& seq, const C
     r.ate_rmse_m = e.ate_m.rmse;
     r.c_ate_rmse_m = e.cr.c_ate_rmse_m;
     r.scale = e.alignment.s;
+  } catch (const eval::NegativeScale& e) {
+    // A mirrored map: its scale is recorded, so that the run is classed "bad scale".
+    r.cr = r.cr_t = 0.0;
+    r.scale = e.scale();
+    add_note(r, fmt::format("not evaluable, CR 0: {}", e.what()));
   } catch (const Error& e) {
     // Too few poses matched in time, or geometry the alignment cannot fit: nothing correct.
     r.cr = r.cr_t = 0.0;

@@ -124,8 +124,10 @@ Sim3 fit_alignment(const std::vector<Vec3>& p_est_all, const std::vector<Vec3>& 
       // argmin_s sum |(g_i - g) - s R (e_i - e)|^2 = sum (g_i - g)ᵀ R (e_i - e) / sum |e_i - e|^2.
       S.s = (cov * S.R.transpose()).trace() / var_est;
       if (!(S.s > 0.0)) {
-        fail("alignment is degenerate: with the rotation from orientations the best scale is "
-             "{:.3g} (estimated and ground-truth motion do not agree in direction)", S.s);
+        throw NegativeScale(fmt::format("alignment is degenerate: with the rotation from orientations the best "
+                                        "scale is {:.3g} (estimated and ground-truth motion do not agree in "
+                                        "direction)", S.s),
+                            S.s);
       }
     }
   }

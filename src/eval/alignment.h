@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "common/error.h"
 #include "common/types.h"
 
 namespace darkslam::eval {
@@ -46,9 +47,21 @@ struct AlignOptions {
   size_t first_n = 0;  // fit on the first n pairs only; 0: all pairs
 };
 
+// The best scale for the rotation from orientations is not positive: the estimate moved against
+// the ground truth (a mirrored map). Carries that scale, so that a benchmark can class the run.
+class NegativeScale : public Error {
+ public:
+  NegativeScale(const std::string& what, double scale) : Error(what), scale_(scale) {}
+  double scale() const { return scale_; }
+
+ private:
+  double scale_;
+};
+
 // Fits S_gt_est on matched pairs (positions, and rotations for RotationSource::Orientations).
 // Throws darkslam::Error for fewer than 3 pairs and for degenerate geometry (all points equal,
-// collinear points for a rotation from positions, no spread for a scale), never returns NaN.
+// collinear points for a rotation from positions, no spread for a scale; NegativeScale for a
+// scale that is not positive with the rotation from orientations), never returns NaN.
 // `scale` mode: only the scale of the Sim(3) fit is applied (as evo's --correct_scale alone).
 Sim3 fit_alignment(const std::vector<Vec3>& p_est, const std::vector<Vec3>& p_gt,
                    const std::vector<Mat33>& R_est, const std::vector<Mat33>& R_gt,

@@ -2,11 +2,18 @@
 // the median run, Table I, CSV and JSON.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
 
 #include "bench/records.h"
 #include "bench/report.h"
+#include "bench/score.h"
 #include "common/error.h"
+#include "io/atomic_file.h"
 
 using namespace darkslam;
 using namespace darkslam::bench;
@@ -235,4 +242,47 @@ TEST(BenchReport, FailuresAreClassifiedInOrder) {
   EXPECT_NE(md.find("1 crashed, 1 never initialized, 1 lost for good"), std::string::npos) << md;
   const auto j = results_json(ctx, runs, {}, cells);
   EXPECT_EQ(j["cells"][0]["failures"]["never initialized"], 1);
+}
+
+// A mirrored map: with the rotation from orientations the best scale is negative, so the
+// alignment refuses it and CR is 0; the record keeps that scale, so the run is classed "bad
+// scale" (and not "tracked but inaccurate", as a record without a scale was).
+TEST(BenchScore, AMirroredRunKeepsItsNegativeScaleAndIsClassedBadScale) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("darkslam-score-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  PreparedSequence seq;
+  seq.sequence.name = "s";
+  seq.sequence.scoring.rot_from = eval::RotationSource::Orientations;
+  seq.ground_truth = io::Trajectory{};
+  std::string est;
+  for (int k = 0; k < 100; ++k) {
+    const double t = 0.05 * k;
+    const Quat q(Eigen::AngleAxisd(0.2 * t, Vec3::UnitY()));
+    const Vec3 p(0.2 * t, 0.05 * std::sin(t), 0.0);
+    seq.ground_truth->push_back({static_cast<int64_t>(std::llround(t * 1e9)), SE3(q, p)});
+    seq.frame_times_ns.push_back(seq.ground_truth->back().t_ns);
+    const Vec3 mirrored = -0.5 * p;  // the same turn, the translation against it
+    est += fmt::format("{:.6f} {} {} {} {} {} {} {}\n", t, mirrored.x(), mirrored.y(), mirrored.z(), q.x(), q.y(),
+                       q.z(), q.w());
+  }
+  io::write_text_atomic(dir / "trajectory.txt", est);
+  io::write_text_atomic(dir / "summary.json",
+                 R"({"frames": 100, "frames_tracked": 100, "tracked_fraction": 1.0, "maps": 1, "timing_ms": {}})");
+  ChildResult child;
+  child.status = ChildStatus::Exited;
+  child.exit_code = 0;
+  RunRecord r;
+  score_run(dir, seq, child, r);
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(r.status, RunStatus::Ok);
+  ASSERT_TRUE(r.cr.has_value());
+  EXPECT_EQ(*r.cr, 0.0);
+  ASSERT_TRUE(r.scale.has_value()) << r.note;
+  EXPECT_NEAR(*r.scale, -2.0, 1e-6) << "the estimate moved half as far, the other way";
+  EXPECT_NE(r.note.find("best scale is -2"), std::string::npos) << r.note;
+  r.init_time_s = 0.0;
+  r.untracked_end_s = 0.0;
+  r.duration_s = 5.0;
+  EXPECT_EQ(failure_class(r), "bad scale");
 }
