@@ -8,14 +8,17 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "common/thread_priority.h"
 #include "feature/matcher.h"
 #include "feature/orb_extractor.h"
 
@@ -80,6 +83,25 @@ void BM_Orb_OursBuiltinDescriptor(benchmark::State& state) {
   feature::OrbExtractorOptions o;
   o.descriptor = feature::DescriptorBackend::Builtin;
   run_ours(state, o);
+}
+// The parallel extraction while another thread computes without pause, as local mapping does
+// through a bundle adjustment, at nice value state.range(0) added to the caller's
+// (DarkSLAM.threads.backgroundNice): what the pool's second thread gets of the other core.
+void BM_Orb_OursBesideABusyThread(benchmark::State& state) {
+  if (!have_frames(state)) return;
+  std::atomic<bool> stop{false};
+  std::atomic<double> sink{0};
+  std::thread busy([&, nice = static_cast<int>(state.range(0))] {
+    lower_this_thread_priority(nice);
+    double x = 1.0;
+    while (!stop.load(std::memory_order_relaxed)) {
+      for (int i = 0; i < 10000; ++i) x = x * 1.0000001 + 1e-9;
+      sink.store(x, std::memory_order_relaxed);
+    }
+  });
+  run_ours(state, {});
+  stop = true;
+  busy.join();
 }
 void BM_Orb_OursSerialBuiltinDescriptor(benchmark::State& state) {
   feature::OrbExtractorOptions o;
@@ -223,6 +245,7 @@ BENCHMARK(BM_Match_Epipolar1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_Ours)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OpenCV)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursSerial)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Orb_OursBesideABusyThread)->Arg(0)->Arg(5)->Arg(10)->Arg(19)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Orb_OursBuiltinDescriptor)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OursSerialBuiltinDescriptor)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Orb_OpenCVSerial)->Unit(benchmark::kMillisecond);

@@ -23,7 +23,7 @@ void LocalMapping::start() {
   worker_.start([this](KeyframeMessage& m) {
     abort_ba_ = false;
     process(m);
-  });
+  }, options_.background_thread_nice);
 }
 
 void LocalMapping::stop() { worker_.stop(); }

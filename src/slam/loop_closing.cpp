@@ -8,6 +8,7 @@
 #include <optional>
 #include <set>
 
+#include "common/thread_priority.h"
 #include "common/timer.h"
 #include "slam/essential_graph.h"
 #include "slam/global_ba.h"
@@ -96,7 +97,7 @@ LoopClosing::~LoopClosing() { stop(); }
 
 void LoopClosing::start() {
   if (!options_.local_mapping_thread || worker_.threaded()) return;
-  worker_.start([this](KeyframeMessage& m) { process(m.map, m.keyframe); });
+  worker_.start([this](KeyframeMessage& m) { process(m.map, m.keyframe); }, options_.background_thread_nice);
 }
 
 void LoopClosing::stop() {
@@ -414,6 +415,7 @@ void LoopClosing::start_global_ba(const std::shared_ptr<map::Map>& map) {
   if (gba_thread_.joinable()) gba_thread_.join();
   abort_gba_ = false;
   gba_thread_ = std::thread([this, map] {
+    lower_this_thread_priority(options_.background_thread_nice);
     try {
       run_global_ba(map);
     } catch (const std::exception& e) {

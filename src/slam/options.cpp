@@ -246,6 +246,8 @@ void add_loops_and_ba(io::OptionTable<O>& t) {
                                  "each tracked frame's pose refined against the final map"));
   t.push_back(io::integer_option<O>("DarkSLAM.refineFramePoses.maxObservations", DARKSLAM_FIELD(refine_max_observations),
                                     10, kMany, "matches kept per frame for that"));
+  t.push_back(io::integer_option<O>("DarkSLAM.threads.backgroundNice", DARKSLAM_FIELD(background_thread_nice), 0, 19,
+                                    "nice value the mapping, loop-closing and global-BA threads add to theirs (Linux), so tracking gets the cores first (0: same priority)"));
 }
 
 }  // namespace

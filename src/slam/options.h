@@ -182,6 +182,10 @@ struct SlamOptions {
   // matches in a window of this radius (level-0 px; DarkSLAM.tracking.wideRadius; 0: off).
   double motion_wide_radius_px = 0.0;
   bool local_mapping_thread = true;  // false: mapping runs inline (deterministic, for tests)
+  // The local-mapping, loop-closing and global-BA threads add this to their nice value (Linux),
+  // so that tracking and the pool threads of its enhancement and extraction get the cores first
+  // (DarkSLAM.threads.backgroundNice; 0: the same priority as tracking).
+  int background_thread_nice = 0;
 
   uint64_t seed = 0;                 // RANSAC sampling
   // Bag-of-words vocabulary (DarkSLAM.vocabulary): empty = default_vocabulary_path(),

@@ -23,6 +23,8 @@
 #include <string>
 #include <thread>
 
+#include "common/thread_priority.h"
+
 namespace darkslam::slam {
 
 template <typename Message>
@@ -36,8 +38,9 @@ class Worker {
   Worker& operator=(const Worker&) = delete;
 
   const std::string& name() const { return name_; }
-  // Starts the thread (once); `handler` runs on it for every message.
-  void start(Handler handler) {
+  // Starts the thread (once); `handler` runs on it for every message. The thread first adds
+  // `nice_increment` to its nice value (common/thread_priority.h; best effort).
+  void start(Handler handler, int nice_increment = 0) {
     if (thread_.joinable()) return;
     handler_ = std::move(handler);
     {
@@ -45,7 +48,10 @@ class Worker {
       stop_requested_ = false;
       running_ = true;
     }
-    thread_ = std::thread([this] { run(); });
+    thread_ = std::thread([this, nice_increment] {
+      lower_this_thread_priority(nice_increment);
+      run();
+    });
   }
   bool threaded() const { return thread_.joinable(); }
 

@@ -8,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/thread_priority.h"
 #include "slam/worker.h"
 
 namespace darkslam::slam {
@@ -57,6 +58,27 @@ TEST(Worker, AnExceptionIsRecordedAndEveryWaitReturns) {
   w.resume();
   EXPECT_TRUE(w.wait_ready(std::chrono::steady_clock::now() + std::chrono::seconds(5)));
   w.stop();
+}
+
+TEST(Worker, ItsThreadRunsAtTheLowerPriorityItWasStartedWith) {
+#ifndef __linux__
+  GTEST_SKIP() << "per-thread priorities are Linux's";
+#endif
+  const int caller_nice = this_thread_nice();
+  if (caller_nice > 14) GTEST_SKIP() << "the test runs at nice " << caller_nice << ": no room to lower a thread by 5";
+  Worker<int> w("test");
+  std::atomic<int> seen{-100};
+  w.start([&](int&) { seen = this_thread_nice(); }, 5);
+  w.post(0);
+  w.wait_idle();
+  EXPECT_EQ(seen.load(), caller_nice + 5) << "the worker's thread lowered its own priority";
+  EXPECT_EQ(this_thread_nice(), caller_nice) << "and not the caller's";
+
+  Worker<int> same("test");
+  same.start([&](int&) { seen = this_thread_nice(); });
+  same.post(0);
+  same.wait_idle();
+  EXPECT_EQ(seen.load(), caller_nice) << "0: the caller's priority";
 }
 
 }  // namespace
