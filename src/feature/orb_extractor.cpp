@@ -86,6 +86,8 @@ const io::OptionTable<OrbExtractorOptions>& OrbExtractorOptions::option_table() 
                                      "first threshold at least this many noise sigmas"));
     t.push_back(io::number_option<O>("ORBextractor.noiseFactorMin", DARKSLAM_FIELD(noise_min_factor), io::above(0),
                                      "fallback threshold at least this many noise sigmas (at most noiseFactorIni)"));
+    t.push_back(io::number_option<O>("ORBextractor.noiseFlatCellSigmas", DARKSLAM_FIELD(noise_flat_sigmas), io::at_least(0),
+                                     "fallback floor only in cells whose intensity deviation is under this many noise sigmas (0: every cell)"));
     t.push_back(io::number_option<O>("ORBextractor.quadtreeOversample", DARKSLAM_FIELD(quadtree_oversample),
                                      io::at_least(1),
                                      "quadtree nodes per feature, strongest kept (1: ORB-SLAM2's even spread)"));
@@ -325,9 +327,17 @@ void OrbExtractor::process_level(int level) {
     st.noise_sigma = level_noise_sigma(lv.image);
     const int floor_ini = std::min(255, static_cast<int>(std::ceil(options_.noise_ini_factor * st.noise_sigma)));
     const int floor_min = std::min(255, static_cast<int>(std::ceil(options_.noise_min_factor * st.noise_sigma)));
+    // A cell whose deviation noise explains takes the fallback floor; one with structure keeps
+    // its fallback, so weak real corners still count where nothing reaches the first threshold.
+    const double flat_std = options_.noise_flat_sigmas * st.noise_sigma;
+    auto flat = [&](size_t k) {
+      const int c = static_cast<int>(k % static_cast<size_t>(lv.cols)), r = static_cast<int>(k / static_cast<size_t>(lv.cols));
+      return flat_std <= 0 || intensity_std(lv.image, lv.cell_rect(c, r)) < flat_std;
+    };
     for (size_t k = 0; k < n_cells; ++k) {
       lv.cell_ini[k] = std::max(lv.cell_ini[k], floor_ini);
-      lv.cell_min[k] = std::min(lv.cell_ini[k], std::max(lv.cell_min[k], floor_min));
+      if (floor_min > lv.cell_min[k] && flat(k)) lv.cell_min[k] = floor_min;
+      lv.cell_min[k] = std::min(lv.cell_ini[k], lv.cell_min[k]);
     }
   }
   const int lowest = *std::min_element(lv.cell_min.begin(), lv.cell_min.end());
