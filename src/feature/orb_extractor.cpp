@@ -86,8 +86,10 @@ const io::OptionTable<OrbExtractorOptions>& OrbExtractorOptions::option_table() 
                                      "first threshold at least this many noise sigmas"));
     t.push_back(io::number_option<O>("ORBextractor.noiseFactorMin", DARKSLAM_FIELD(noise_min_factor), io::above(0),
                                      "fallback threshold at least this many noise sigmas (at most noiseFactorIni)"));
+    t.push_back(io::number_option<O>("ORBextractor.noiseFactorStructured", DARKSLAM_FIELD(noise_structured_factor), io::at_least(0),
+                                     "with noiseFlatCellSigmas > 0: the fallback floor, in noise sigmas, of a cell with structure"));
     t.push_back(io::number_option<O>("ORBextractor.noiseFlatCellSigmas", DARKSLAM_FIELD(noise_flat_sigmas), io::at_least(0),
-                                     "fallback floor only in cells whose intensity deviation is under this many noise sigmas (0: every cell)"));
+                                     "noiseFactorMin's floor only in cells whose intensity deviation is under this many noise sigmas (0: every cell)"));
     t.push_back(io::number_option<O>("ORBextractor.quadtreeOversample", DARKSLAM_FIELD(quadtree_oversample),
                                      io::at_least(1),
                                      "quadtree nodes per feature, strongest kept (1: ORB-SLAM2's even spread)"));
@@ -147,6 +149,11 @@ void OrbExtractorOptions::validate() const {
   if (!(noise_ini_factor > 0) || !(noise_min_factor > 0) || noise_min_factor > noise_ini_factor) {
     fail("ORB extractor: noise factors {} / {} (expected positive, the fallback's at most the first's)",
          noise_ini_factor, noise_min_factor);
+  }
+  if (!(noise_flat_sigmas >= 0) || !(noise_structured_factor >= 0) || noise_structured_factor > noise_min_factor) {
+    fail("ORB extractor: noise_flat_sigmas {} and noise_structured_factor {} (expected at least 0, the structured "
+         "floor at most noise_min_factor = {})",
+         noise_flat_sigmas, noise_structured_factor, noise_min_factor);
   }
   if (adaptive_min_th < 1 || adaptive_min_th > min_th_fast) {
     fail("ORB extractor: adaptive_min_th {} (expected 1 to min_th_fast = {})", adaptive_min_th, min_th_fast);
@@ -327,17 +334,21 @@ void OrbExtractor::process_level(int level) {
     st.noise_sigma = level_noise_sigma(lv.image);
     const int floor_ini = std::min(255, static_cast<int>(std::ceil(options_.noise_ini_factor * st.noise_sigma)));
     const int floor_min = std::min(255, static_cast<int>(std::ceil(options_.noise_min_factor * st.noise_sigma)));
-    // A cell whose deviation noise explains takes the fallback floor; one with structure keeps
-    // its fallback, so weak real corners still count where nothing reaches the first threshold.
+    // The fallback floor where noise alone explains a cell's deviation; where the cell has
+    // structure, a lower one, so that its weak real corners still count when nothing in it
+    // reaches the first threshold.
     const double flat_std = options_.noise_flat_sigmas * st.noise_sigma;
-    auto flat = [&](size_t k) {
-      const int c = static_cast<int>(k % static_cast<size_t>(lv.cols)), r = static_cast<int>(k / static_cast<size_t>(lv.cols));
-      return flat_std <= 0 || intensity_std(lv.image, lv.cell_rect(c, r)) < flat_std;
-    };
-    for (size_t k = 0; k < n_cells; ++k) {
-      lv.cell_ini[k] = std::max(lv.cell_ini[k], floor_ini);
-      if (floor_min > lv.cell_min[k] && flat(k)) lv.cell_min[k] = floor_min;
-      lv.cell_min[k] = std::min(lv.cell_ini[k], lv.cell_min[k]);
+    const int floor_structured = std::min(255, static_cast<int>(std::ceil(options_.noise_structured_factor * st.noise_sigma)));
+    for (int r = 0; r < lv.rows; ++r) {
+      for (int c = 0; c < lv.cols; ++c) {
+        const size_t k = static_cast<size_t>(r) * lv.cols + c;
+        lv.cell_ini[k] = std::max(lv.cell_ini[k], floor_ini);
+        if (floor_min > lv.cell_min[k]) {
+          const bool flat = flat_std <= 0 || intensity_std(lv.image, lv.cell_rect(c, r)) < flat_std;
+          lv.cell_min[k] = flat ? floor_min : std::max(lv.cell_min[k], floor_structured);
+        }
+        lv.cell_min[k] = std::min(lv.cell_ini[k], lv.cell_min[k]);
+      }
     }
   }
   const int lowest = *std::min_element(lv.cell_min.begin(), lv.cell_min.end());

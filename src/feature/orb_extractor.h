@@ -59,10 +59,12 @@ struct OrbExtractorOptions {
   bool noise_aware = false;
   double noise_ini_factor = 4.0;
   double noise_min_factor = 3.5;
-  // With noise_flat_sigmas > 0 the fallback floor applies only to cells whose intensity
-  // deviation is under noise_flat_sigmas * sigma (cells that noise alone explains); cells with
-  // structure keep min_th_fast (ORBextractor.noiseFlatCellSigmas; 0: every cell).
+  // With noise_flat_sigmas > 0 (ORBextractor.noiseFlatCellSigmas; 0: every cell) the fallback
+  // floor of noise_min_factor * sigma applies only to cells whose intensity deviation is under
+  // noise_flat_sigmas * sigma (cells that noise alone explains); a cell with structure has its
+  // fallback floor at noise_structured_factor * sigma (ORBextractor.noiseFactorStructured).
   double noise_flat_sigmas = 0.0;
+  double noise_structured_factor = 0.0;
 
   // Quadtree nodes per level as a multiple of the level's feature count; the strongest node
   // winners are kept. 1 is ORB-SLAM2 (one feature per node, the most even spread); larger

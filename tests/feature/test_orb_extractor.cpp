@@ -535,13 +535,54 @@ TEST(OrbExtractor, NoiseAwareCornersRepeatAcrossNoiseDraws) {
   const cv::Mat a = with_noise(image, 8.0, 1), b = with_noise(image, 8.0, 2);
   const double fixed_rep = repeatability(extract(a).keypoints, extract(b).keypoints);
   const double aware_rep = repeatability(extract(a, aware).keypoints, extract(b, aware).keypoints);
-  std::printf("repeatability between two noise draws (sigma 8): fixed %.3f, noise-aware %.3f\n", fixed_rep, aware_rep);
+  OrbExtractorOptions flat_cells = aware;
+  flat_cells.noise_flat_sigmas = 2.0;  // the SLAM default: the fallback floor in flat cells only
+  const double flat_rep = repeatability(extract(a, flat_cells).keypoints, extract(b, flat_cells).keypoints);
+  std::printf("repeatability between two noise draws (sigma 8): fixed %.3f, noise-aware %.3f (flat cells only %.3f)\n",
+              fixed_rep, aware_rep, flat_rep);
   EXPECT_GT(aware_rep, fixed_rep + 0.05) << aware_rep << " vs " << fixed_rep;
+  EXPECT_GT(flat_rep, fixed_rep + 0.05) << flat_rep << " vs " << fixed_rep;
   OrbExtractor extractor(aware);
   Extracted clean;
   extractor.extract(image, clean.keypoints, clean.descriptors);
   EXPECT_DOUBLE_EQ(extractor.last_level_stats()[0].mean_ini_threshold, 20.0);
   EXPECT_EQ(clean.keypoints.size(), extract(image).keypoints.size());
+}
+
+// A low-contrast real frame with moderate noise (an enhanced dim frame): most cells find
+// nothing at the first threshold. Raising every cell's fallback to 3.5 sigma drops their weak
+// real corners; raising it only where the cell's deviation is under 2 sigma keeps them, and a
+// frame of noise alone still yields few corners.
+TEST(OrbExtractor, NoiseFloorSparesCellsWithStructure) {
+  DARKSLAM_REQUIRE_SHARED();
+  cv::Mat low;
+  test::tum_rpy_frame(200).convertTo(low, CV_8U, 0.35, 90);
+  const cv::Mat noisy = with_noise(low, 3.0, 7);
+  OrbExtractorOptions every_cell;
+  every_cell.noise_aware = true;
+  OrbExtractorOptions flat_cells = every_cell;
+  flat_cells.noise_flat_sigmas = 2.0;
+  OrbExtractor a(every_cell), b(flat_cells);
+  Extracted ea, eb;
+  a.extract(noisy, ea.keypoints, ea.descriptors);
+  b.extract(noisy, eb.keypoints, eb.descriptors);
+  const OrbLevelStats &sa = a.last_level_stats()[0], &sb = b.last_level_stats()[0];
+  const int floor_min = static_cast<int>(std::ceil(every_cell.noise_min_factor * sa.noise_sigma));
+  auto under_floor = [&](const Extracted& e) {
+    return std::count_if(e.keypoints.begin(), e.keypoints.end(),
+                         [&](const cv::KeyPoint& k) { return k.octave == 0 && k.response < floor_min; });
+  };
+  std::printf("level 0: sigma %.2f, fallback floor %d; empty cells %d (every cell) / %d (flat cells only); "
+              "keypoints %zu / %zu, under the floor %ld / %ld\n",
+              sa.noise_sigma, floor_min, sa.cells_empty, sb.cells_empty, ea.keypoints.size(), eb.keypoints.size(),
+              static_cast<long>(under_floor(ea)), static_cast<long>(under_floor(eb)));
+  ASSERT_GT(floor_min, every_cell.min_th_fast);  // the floor is above ORB-SLAM2's 7 here
+  EXPECT_EQ(under_floor(ea), 0);
+  EXPECT_GT(under_floor(eb), 20);
+  EXPECT_LT(sb.cells_empty, sa.cells_empty);
+
+  const cv::Mat noise_alone = with_noise(cv::Mat(480, 640, CV_8UC1, cv::Scalar(128)), 6.0, 5);
+  EXPECT_LT(extract(noise_alone, flat_cells).keypoints.size(), extract(noise_alone).keypoints.size() / 8);
 }
 
 TEST(OrbExtractor, DefaultsFollowTheImageSizeUnlessASettingsFileSetsThem) {
@@ -577,7 +618,9 @@ TEST(OrbExtractor, NoiseAwareSettingsAreReadAndValidated) {
   settings.set("ORBextractor.noiseAware", "1");
   settings.set("ORBextractor.noiseFactorIni", "5");
   settings.set("ORBextractor.noiseFactorMin", "4");
+  settings.set("ORBextractor.noiseFlatCellSigmas", "2.5");
   const auto o = OrbExtractorOptions::from(settings);
+  EXPECT_DOUBLE_EQ(o.noise_flat_sigmas, 2.5);
   EXPECT_TRUE(o.noise_aware);
   EXPECT_DOUBLE_EQ(o.noise_ini_factor, 5.0);
   EXPECT_DOUBLE_EQ(o.noise_min_factor, 4.0);
@@ -598,4 +641,11 @@ TEST(OrbExtractor, NoiseAwareSettingsAreReadAndValidated) {
   inverted.set("ORBextractor.noiseFactorIni", "2");
   inverted.set("ORBextractor.noiseFactorMin", "3");
   EXPECT_NE(message(inverted).find("noise factors 2 / 3"), std::string::npos) << message(inverted);
+  io::Settings negative;
+  negative.set("ORBextractor.noiseFlatCellSigmas", "-1");
+  EXPECT_NE(message(negative).find("ORBextractor.noiseFlatCellSigmas"), std::string::npos) << message(negative);
+  io::Settings structured_over;
+  structured_over.set("ORBextractor.noiseFactorStructured", "4");
+  EXPECT_NE(message(structured_over).find("the structured floor at most noise_min_factor = 3.5"), std::string::npos)
+      << message(structured_over);
 }
