@@ -165,6 +165,10 @@ std::string OrbExtractorOptions::describe() const {
                              ? fmt::format("adaptive (ratio {}, floor {})", adaptive_ratio, adaptive_min_th)
                              : std::string("fixed");
   if (noise_aware) adaptive += fmt::format(", noise-aware ({} / {} sigma)", noise_ini_factor, noise_min_factor);
+  if (noise_aware && noise_flat_sigmas > 0) {
+    adaptive += fmt::format(" with the fallback's floor in cells under {} sigma ({} sigma in the others)", noise_flat_sigmas,
+                            noise_structured_factor);
+  }
   return fmt::format("ORB extractor: {} features, {} levels, scale {}, FAST {} / {} on {} px cells, {} thresholds, "
                      "quadtree oversample {}, levels by {}, {} descriptors",
                      n_features, n_levels, scale_factor, ini_th_fast, min_th_fast, cell_size, adaptive,

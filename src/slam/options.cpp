@@ -262,10 +262,10 @@ SlamOptions SlamOptions::defaults() {
   // ORB-SLAM2's fixed pair). More F-RANSAC inliers on every benchmark level with every
   // enhancer tried, none fewer on well-lit frames (docs/benchmarks.md, "Noise-aware FAST thresholds").
   o.extractor.noise_aware = true;
-  // ... but the fallback floor only in cells that noise explains (deviation under 2 sigma: a
-  // signal deviation under sqrt(3) sigma). Raised everywhere, it dropped the weak real corners
-  // of SCI's noisy fr1_rpy frames and their maps came out mirrored (docs/benchmarks.md,
-  // "The fallback floor in flat cells only").
+  // ... but the fallback's floor only in cells that noise explains (deviation under 2 sigma: a
+  // signal deviation under sqrt(3) sigma); the others keep minThFAST. Raised everywhere, the
+  // floor dropped the weak real corners of SCI's noisy fr1_rpy frames, and 8 of 10 of those runs
+  // came out mirrored (docs/benchmarks.md, "The fallback's floor in flat cells only").
   o.extractor.noise_flat_sigmas = 2.0;
   return o;
 }

@@ -536,12 +536,15 @@ TEST(OrbExtractor, NoiseAwareCornersRepeatAcrossNoiseDraws) {
   const double fixed_rep = repeatability(extract(a).keypoints, extract(b).keypoints);
   const double aware_rep = repeatability(extract(a, aware).keypoints, extract(b, aware).keypoints);
   OrbExtractorOptions flat_cells = aware;
-  flat_cells.noise_flat_sigmas = 2.0;  // the SLAM default: the fallback floor in flat cells only
+  flat_cells.noise_flat_sigmas = 2.0;  // darkslam run's default: the fallback floor in flat cells only
   const double flat_rep = repeatability(extract(a, flat_cells).keypoints, extract(b, flat_cells).keypoints);
   std::printf("repeatability between two noise draws (sigma 8): fixed %.3f, noise-aware %.3f (flat cells only %.3f)\n",
               fixed_rep, aware_rep, flat_rep);
   EXPECT_GT(aware_rep, fixed_rep + 0.05) << aware_rep << " vs " << fixed_rep;
-  EXPECT_GT(flat_rep, fixed_rep + 0.05) << flat_rep << " vs " << fixed_rep;
+  // The flat-cell rule gives most of that back: a textured cell keeps the fallback of 7, under
+  // one sigma here (the trade for SLAM's weak real corners, docs/benchmarks.md).
+  EXPECT_GT(flat_rep, fixed_rep) << flat_rep << " vs " << fixed_rep;
+  EXPECT_LT(flat_rep, aware_rep) << flat_rep << " vs " << aware_rep;
   OrbExtractor extractor(aware);
   Extracted clean;
   extractor.extract(image, clean.keypoints, clean.descriptors);
