@@ -262,11 +262,13 @@ SlamOptions SlamOptions::defaults() {
   // ORB-SLAM2's fixed pair). More F-RANSAC inliers on every benchmark level with every
   // enhancer tried, none fewer on well-lit frames (docs/benchmarks.md, "Noise-aware FAST thresholds").
   o.extractor.noise_aware = true;
-  // ... but the fallback's floor only in cells that noise explains (deviation under 2 sigma: a
-  // signal deviation under sqrt(3) sigma); the others keep minThFAST. Raised everywhere, the
-  // floor dropped the weak real corners of SCI's noisy fr1_rpy frames, and 8 of 10 of those runs
-  // came out mirrored (docs/benchmarks.md, "The fallback's floor in flat cells only").
+  // ... with the fallback's floor of 3.5 sigma only in cells that noise explains (deviation
+  // under 2 sigma: a signal deviation under sqrt(3) sigma), and 2 sigma in the others. Raised
+  // to 3.5 sigma everywhere, the floor dropped the weak real corners of SCI's noisy fr1_rpy
+  // frames, and 8 of 10 of those runs came out mirrored (docs/benchmarks.md, "The fallback's
+  // floor in flat cells only").
   o.extractor.noise_flat_sigmas = 2.0;
+  o.extractor.noise_structured_factor = 2.0;
   return o;
 }
 

@@ -536,14 +536,16 @@ TEST(OrbExtractor, NoiseAwareCornersRepeatAcrossNoiseDraws) {
   const double fixed_rep = repeatability(extract(a).keypoints, extract(b).keypoints);
   const double aware_rep = repeatability(extract(a, aware).keypoints, extract(b, aware).keypoints);
   OrbExtractorOptions flat_cells = aware;
-  flat_cells.noise_flat_sigmas = 2.0;  // darkslam run's default: the fallback floor in flat cells only
+  flat_cells.noise_flat_sigmas = 2.0;  // darkslam run's default: 3.5 sigma in flat cells, 2 in the others
+  flat_cells.noise_structured_factor = 2.0;
   const double flat_rep = repeatability(extract(a, flat_cells).keypoints, extract(b, flat_cells).keypoints);
   std::printf("repeatability between two noise draws (sigma 8): fixed %.3f, noise-aware %.3f (flat cells only %.3f)\n",
               fixed_rep, aware_rep, flat_rep);
   EXPECT_GT(aware_rep, fixed_rep + 0.05) << aware_rep << " vs " << fixed_rep;
-  // The flat-cell rule gives most of that back: a textured cell keeps the fallback of 7, under
-  // one sigma here (the trade for SLAM's weak real corners, docs/benchmarks.md).
-  EXPECT_GT(flat_rep, fixed_rep) << flat_rep << " vs " << fixed_rep;
+  // The flat-cell rule gives most of that back: with noise this strong a textured cell's
+  // fallback of 2 sigma lets noise corners in (the trade for SLAM's weak real corners at
+  // moderate noise, docs/benchmarks.md).
+  EXPECT_GT(flat_rep, fixed_rep + 0.05) << flat_rep << " vs " << fixed_rep;
   EXPECT_LT(flat_rep, aware_rep) << flat_rep << " vs " << aware_rep;
   OrbExtractor extractor(aware);
   Extracted clean;
@@ -554,8 +556,8 @@ TEST(OrbExtractor, NoiseAwareCornersRepeatAcrossNoiseDraws) {
 
 // A low-contrast real frame with moderate noise (an enhanced dim frame): most cells find
 // nothing at the first threshold. Raising every cell's fallback to 3.5 sigma drops their weak
-// real corners; raising it only where the cell's deviation is under 2 sigma keeps them, and a
-// frame of noise alone still yields few corners.
+// real corners; 3.5 sigma only where the cell's deviation is under 2 sigma, and 2 sigma (here
+// ORB-SLAM2's 7) in the others, keeps them, and a frame of noise alone still yields few corners.
 TEST(OrbExtractor, NoiseFloorSparesCellsWithStructure) {
   DARKSLAM_REQUIRE_SHARED();
   cv::Mat low;
@@ -564,7 +566,8 @@ TEST(OrbExtractor, NoiseFloorSparesCellsWithStructure) {
   OrbExtractorOptions every_cell;
   every_cell.noise_aware = true;
   OrbExtractorOptions flat_cells = every_cell;
-  flat_cells.noise_flat_sigmas = 2.0;
+  flat_cells.noise_flat_sigmas = 2.0;  // darkslam run's default
+  flat_cells.noise_structured_factor = 2.0;
   OrbExtractor a(every_cell), b(flat_cells);
   Extracted ea, eb;
   a.extract(noisy, ea.keypoints, ea.descriptors);
