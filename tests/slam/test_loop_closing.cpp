@@ -303,9 +303,10 @@ TEST(LoopClosing, ALookAlikePlaceThatWouldUndoTheTurnIsRefused) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // The map that meets the look-alike: new points matched over every pair of keypoints. With
   // triangulation by words (the default since 2026-12-25) this run's map never proposes that
-  // loop, so the scenario pins the pairwise search.
+  // loop, so the scenario pins the pairwise search; and, since the same day, the FAST fallback's
+  // noise floor in every cell (with darkslam run's default the map does not meet it either).
   const std::string settings = io::read_file(std::filesystem::path(seq) / "camera.yaml") +
-                               "\nDarkSLAM.mapping.epipolarByWords: 0\n";
+                               "\nDarkSLAM.mapping.epipolarByWords: 0\nORBextractor.noiseFlatCellSigmas: 0\n";
   test::write_file(dir / "check.yaml", settings);
   test::write_file(dir / "no_check.yaml", settings + "DarkSLAM.loopClosing.maxRotationShare: 0\n");
   auto run = [&](const std::string& out, const std::string& flags) {

@@ -32,8 +32,14 @@ TEST(Relocalization, ARepeatedChartAfterABlackoutIsNotTakenForThePlace) {
                              "--preset dark --seed 2873 --quiet --out " + seq);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string out = (dir / "out").string();
-  r = test::run_command(exe + " run --dataset " + seq + " --no-mapping-thread --seed 1 -q -v --max-frames 420 "
-                        "--blackout 13:1.5 --out " + out);
+  // The scenario pins the FAST fallback's noise floor in every cell (before 2026-12-25): with
+  // darkslam run's default the tracker no longer meets the twin chart (measured: ATE 2.6 cm,
+  // no refusal to check).
+  const std::string config = (dir / "settings.yaml").string();
+  test::write_file(config, io::read_file(std::filesystem::path(seq) / "camera.yaml") +
+                               "\nORBextractor.noiseFlatCellSigmas: 0\n");
+  r = test::run_command(exe + " run --dataset " + seq + " --config " + config +
+                        " --no-mapping-thread --seed 1 -q -v --max-frames 420 --blackout 13:1.5 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   auto gt = io::open_dataset(seq)->ground_truth();
   ASSERT_TRUE(gt.has_value());
