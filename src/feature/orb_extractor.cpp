@@ -151,8 +151,8 @@ void OrbExtractorOptions::validate() const {
          noise_ini_factor, noise_min_factor);
   }
   if (!(noise_flat_sigmas >= 0) || !(noise_structured_factor >= 0) || noise_structured_factor > noise_min_factor) {
-    fail("ORB extractor: noise_flat_sigmas {} and noise_structured_factor {} (expected at least 0, the structured "
-         "floor at most noise_min_factor = {})",
+    fail("ORB extractor: ORBextractor.noiseFlatCellSigmas {} and ORBextractor.noiseFactorStructured {} (expected "
+         "at least 0, the structured floor at most noise_min_factor = {}, ORBextractor.noiseFactorMin)",
          noise_flat_sigmas, noise_structured_factor, noise_min_factor);
   }
   if (adaptive_min_th < 1 || adaptive_min_th > min_th_fast) {
